@@ -8,6 +8,7 @@
 
 #include "ductus/motion/kinematics.hpp"
 #include "ductus/planner/errors.hpp"
+#include "ductus/motion/firmware_model.hpp"
 #include "timeline.hpp"
 
 namespace ductus::motion::detail {
@@ -52,30 +53,32 @@ public:
         clock += duration;
         p_.commands.push_back(std::move(c));
     }
+    /// G4 for `seconds`, in the firmware's whole milliseconds; the rounding is carried into the
+    /// next dwell so that the program clock does not drift from the plan.
     void dwell(CommandKind kind, double seconds) {
         if (seconds <= 0.0) return;
+        const double ms = std::round((seconds + dwell_carry_) * 1000.0);
+        dwell_carry_ += seconds - ms / 1000.0;
+        if (ms <= 0.0) return;
         std::string s = "G4 P";
         // GRBL reads P in seconds, Marlin in milliseconds.
-        if (marlin_) {
-            const double ms = std::round(seconds * 1000.0);
-            put(s, ms, 0);
-            line(kind, std::move(s), ms / 1000.0);
-        } else {
-            const double sec = round_to(seconds, 1e-3);
-            put(s, sec, 3);
-            line(kind, std::move(s), sec);
-        }
+        if (marlin_) put(s, ms, 0);
+        else put(s, ms / 1000.0, 3);
+        line(kind, std::move(s), ms / 1000.0);
     }
-    void pen(bool down, double settle) {
+    void pen(bool down, double z_seconds, double settle) {
         pen_down = down;
         const CommandKind kind = down ? CommandKind::pen_down : CommandKind::pen_up;
         const PenMechanism& p = m_.pen;
         if (p.kind == PenKind::z_axis) {
+            // A zero dwell makes the firmware finish the XY move first: otherwise it blends the
+            // corner and the pen touches down (or lifts) while still moving sideways.
+            if (!p_.commands.empty() && p_.commands.back().kind != CommandKind::setup) line(kind, "G4 P0", 0.0);
             std::string s = "G1 Z";
             put(s, down ? p.down : p.up, 3);
             s += " F";
             put(s, p.z_feed, 1);
-            line(kind, std::move(s), std::abs(p.up - p.down) / (p.z_feed / 60.0), p.z_feed);
+            line(kind, std::move(s), z_seconds, p.z_feed);
         } else if (down) {
             std::string s = "M3 S";
             put(s, p.down, 0);
@@ -106,28 +109,37 @@ public:
         put(s, feed, 2);
         line(CommandKind::travel, std::move(s), duration, feed);
     }
-    /// One G1 to `to` lasting `seconds` on the plan; returns the feed used (mm/min).
-    double feed_move(Vec2 to, double length, double seconds) {
-        double feed = round_to(length / seconds * 60.0, 0.01);
+    /// Planned dwell time the G4s have not spent (±0.5 ms): the next motion takes it up.
+    double take_dwell_carry() {
+        const double c = dwell_carry_;
+        dwell_carry_ = 0.0;
+        return c;
+    }
+    /// One G1 to `to` lasting `seconds` on the plan at the cruise feed `feed` (mm/s) the firmware
+    /// needs to take that long; below the firmware's minimum feed, the rest of the time is a dwell.
+    void feed_move(Vec2 to, double length, double seconds, double feed) {
+        double feed_mm_min = round_to(feed * 60.0, 0.01);
         double duration = seconds;
-        if (feed < kMinFeed) feed = kMinFeed;
-        duration = length / (feed / 60.0);
+        if (feed_mm_min < kMinFeed) {
+            feed_mm_min = kMinFeed;
+            duration = length / (feed_mm_min / 60.0);
+        }
         at = to;
         std::string s = "G1 X";
         put(s, to.x, 3);
         s += " Y";
         put(s, to.y, 3);
         s += " F";
-        put(s, feed, 2);
-        line(CommandKind::draw, std::move(s), duration, feed);
-        if (seconds - duration > 5e-4) dwell(CommandKind::draw, seconds - duration);  // slower than the firmware's minimum feed
-        return feed / 60.0;
+        put(s, feed_mm_min, 2);
+        line(CommandKind::draw, std::move(s), duration, feed_mm_min);
+        if (seconds > duration) dwell(CommandKind::draw, seconds - duration);
     }
 
 private:
     const MachineProfile& m_;
     Program& p_;
     bool marlin_;
+    double dwell_carry_ = 0.0;  ///< planned dwell time not yet written (s)
 };
 
 struct Segment {
@@ -160,15 +172,88 @@ inline double chord_deviation2(const std::vector<Sample>& s, std::size_t from, s
     return worst;
 }
 
+/// A chord of the drawing with its planned duration (length 0: a pause).
+struct Piece {
+    Vec2 from, to;
+    double length;
+    double seconds;
+};
+
+/// Writes the pieces: each run of G1s between stops (pauses, and chords slower than the firmware's
+/// minimum feed, which end in a dwell) gets feeds the firmware follows in the planned time.
+void emit_pieces(GcodeWriter& w, const std::vector<Piece>& pieces, const FirmwareLimits& lim, ProgramReport& r,
+                 std::vector<Segment>& segments) {
+    const double min_feed = kMinFeed / 60.0;
+    auto slow = [&](const Piece& p) { return p.length <= 0.0 || p.length / p.seconds < min_feed; };
+    std::vector<FirmwareBlock> run;
+    std::vector<std::size_t> block_of;  // piece → its block in `run` (a chord of no steps joins the previous block)
+    std::size_t i = 0;
+    while (i < pieces.size()) {
+        const Piece& p = pieces[i];
+        if (slow(p)) {
+            if (p.length <= 0.0) w.dwell(CommandKind::draw, p.seconds);
+            else {
+                w.feed_move(p.to, p.length, p.seconds, p.length / p.seconds);
+                segments.push_back({p.from, p.to, p.length, min_feed});
+                ++r.motion_segments;
+            }
+            ++i;
+            continue;
+        }
+        std::size_t end = i;
+        run.clear();
+        block_of.clear();
+        // A chord of no whole step is dropped by the firmware: its time goes to the next block that
+        // moves (or, at the end of the run, the one before).
+        double pending_s = 0.0, first_extra_s = 0.0;
+        while (end < pieces.size() && !slow(pieces[end])) {
+            const Piece& q = pieces[end++];
+            FirmwareBlock b = firmware_block({q.from.x, q.from.y, 0.0}, {q.to.x, q.to.y, 0.0}, lim);
+            if (b.length > 0.0) {
+                b.target_s = q.seconds + pending_s;
+                pending_s = 0.0;
+                run.push_back(b);
+            } else {
+                pending_s += q.seconds;
+            }
+            block_of.push_back(run.size());  // index + 1; 0: before the first block that moves
+        }
+        if (!run.empty()) {
+            run.back().target_s += pending_s;
+            // The dwell before rounded to whole milliseconds: the run starts that much off the plan.
+            const double carry = std::max(w.take_dwell_carry(), -0.5 * std::min(run.front().target_s, pieces[i].seconds));
+            run.front().target_s += carry;
+            first_extra_s = carry;
+            r.firmware_lag_s += match_firmware_feeds(run, lim, min_feed);
+        }
+        for (std::size_t k = 0; i + k < end; ++k) {
+            const Piece& q = pieces[i + k];
+            const std::size_t b = block_of[k];
+            // Lines the firmware drops still carry a feed: the one of the block they belong to.
+            const double feed = run.empty() ? q.length / q.seconds : run[b == 0 ? 0 : b - 1].feed;
+            w.feed_move(q.to, q.length, q.seconds + (k == 0 ? first_extra_s : 0.0), feed);
+            segments.push_back({q.from, q.to, q.length, q.length / q.seconds});
+            ++r.motion_segments;
+        }
+        i = end;
+    }
+}
+
 void emit_draw(GcodeWriter& w, const PlacedGesture& g, const MachineProfile& m, double phase_duration, ProgramReport& r,
                std::vector<Segment>& segments) {
     const auto& s = g.samples;
+    std::vector<Piece> pieces;
+    pieces.reserve(s.size() / 4 + 4);
     // The written endpoints are rounded to µm: keep that rounding inside the tolerance.
     const double tol = std::max(m.gcode.chord_tolerance - 0.75 * kCoordStep, 0.25 * m.gcode.chord_tolerance);
     const double tol2 = tol * tol;
     const double accel = m.gcode.acceleration > 0.0 ? m.gcode.acceleration
                                                     : std::min(m.actuators[0].acceleration, m.actuators[1].acceleration);
     const double max_len = m.gcode.max_segment;
+    const double speed_tol = m.gcode.speed_tolerance;
+    const double min_span_s = m.gcode.min_segment_s;
+    std::vector<double> speed(s.size());
+    for (std::size_t k = 0; k < s.size(); ++k) speed[k] = std::sqrt(dot(s[k].velocity, s[k].velocity));
     std::size_t cur = 0;
     double v_prev = 0.0;  // the pen comes down at rest
     double t_cur = 0.0;
@@ -187,6 +272,13 @@ void emit_draw(GcodeWriter& w, const PlacedGesture& g, const MachineProfile& m, 
         const double len = fast_distance(p_cur, pj);
         if (len > max_len) return false;
         if (chord_deviation2(s, cur, j, p_cur, pj, tol2) > tol2) return false;
+        const double span_s = s[j].t - t_cur;
+        if (span_s > min_span_s && len > 0.0) {
+            // The planned speed stays within the tolerance of the chord's mean speed.
+            const double mean = len / span_s, allowed = speed_tol * mean;
+            for (std::size_t k = cur + 1; k <= j; ++k)
+                if (std::abs(speed[k] - mean) > allowed) return false;
+        }
         if (len > 0.0 && (u_prev.x != 0.0 || u_prev.y != 0.0)) {
             const double dt = s[j].t - t_cur;
             const double v = dt > 0.0 ? len / dt : 0.0;
@@ -234,15 +326,13 @@ void emit_draw(GcodeWriter& w, const PlacedGesture& g, const MachineProfile& m, 
         const double len = fast_distance(p_cur, pj);
         const double dt = s[j].t - t_cur;
         if (dt > 0.0) {
+            pieces.push_back({p_cur, pj, len, dt});
             if (len <= 0.0) {
-                w.dwell(CommandKind::draw, dt);
                 v_prev = 0.0;
                 u_prev = {};
             } else {
-                v_prev = w.feed_move(pj, len, dt);
-                segments.push_back({p_cur, pj, len, v_prev});
+                v_prev = len / dt;
                 u_prev = (pj - p_cur) / len;
-                ++r.motion_segments;
             }
         }
         r.chord_error_mm = std::max(r.chord_error_mm, dev);
@@ -250,7 +340,8 @@ void emit_draw(GcodeWriter& w, const PlacedGesture& g, const MachineProfile& m, 
         t_cur = s[j].t;
         cur = j;
     }
-    if (phase_duration - t_cur > 5e-4) w.dwell(CommandKind::draw, phase_duration - t_cur);
+    emit_pieces(w, pieces, firmware_limits(m), r, segments);
+    if (phase_duration > t_cur) w.dwell(CommandKind::draw, phase_duration - t_cur);
 }
 
 /// Counts where the firmware would not run the planned feeds: junction speed below the feeds on
@@ -308,8 +399,8 @@ Program emit_gcode(const Timeline& tl, const MachineProfile& m, ProgramReport& r
         w.gesture = ph.gesture;
         const double settle_up = ph.duration - ph.z_time;
         switch (ph.kind) {
-            case PhaseKind::pen_up: w.pen(false, settle_up); break;
-            case PhaseKind::pen_down: w.pen(true, settle_up); break;
+            case PhaseKind::pen_up: w.pen(false, ph.z_time, settle_up); break;
+            case PhaseKind::pen_down: w.pen(true, ph.z_time, settle_up); break;
             case PhaseKind::travel: w.rapid(ph.to, ph.duration, std::max(kMinFeed, round_to(ph.travel.v_peak * 60.0, 0.01))); break;
             case PhaseKind::draw: emit_draw(w, tl.gestures[ph.gesture], m, ph.duration, r, segments); break;
         }

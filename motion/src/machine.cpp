@@ -229,6 +229,7 @@ MachineProfile machine_from_json(const json& j, std::string_view source) {
         pen.up = pr.number("up", pen.up);
         pen.down = pr.number("down", pen.down);
         pen.z_feed = pr.number("z_feed", pen.z_feed);
+        pen.z_acceleration = pr.number("z_acceleration", pen.z_acceleration);
         pen.lift_s = pr.number("lift_s", pen.lift_s);
         pen.lower_s = pr.number("lower_s", pen.lower_s);
         pen.servo_rate = pr.number("servo_rate", pen.servo_rate);
@@ -241,6 +242,8 @@ MachineProfile machine_from_json(const json& j, std::string_view source) {
         m.gcode.acceleration = gr.number("acceleration", m.gcode.acceleration);
         m.gcode.planner_blocks = gr.integer("planner_blocks", m.gcode.planner_blocks);
         m.gcode.max_segment = gr.number("max_segment", m.gcode.max_segment);
+        m.gcode.speed_tolerance = gr.number("speed_tolerance", m.gcode.speed_tolerance);
+        m.gcode.min_segment_s = gr.number("min_segment_s", m.gcode.min_segment_s);
         gr.finish();
     }
     if (const json* e = r.find("ebb")) {
@@ -318,7 +321,10 @@ void validate(const MachineProfile& m, std::string_view source) {
     if (m.dialect == Dialect::setpoints && p.kind != PenKind::setpoint)
         fail(source, "pen.kind", "must be setpoint for the setpoints dialect");
     if (p.kind == PenKind::servo && (p.down < 0 || p.up < 0)) fail(source, "pen.down", "servo S values must be ≥ 0");
-    if (p.kind == PenKind::z_axis) positive(source, "pen.z_feed", p.z_feed);
+    if (p.kind == PenKind::z_axis) {
+        positive(source, "pen.z_feed", p.z_feed);
+        positive(source, "pen.z_acceleration", p.z_acceleration);
+    }
     if (p.kind == PenKind::ebb) {
         for (const auto& [name, v] : {std::pair{"pen.up", p.up}, std::pair{"pen.down", p.down}})
             if (v < 1 || v > 65535 || v != std::floor(v)) fail(source, name, "must be an EBB servo position 1…65535");
@@ -329,6 +335,8 @@ void validate(const MachineProfile& m, std::string_view source) {
         positive(source, "gcode.chord_tolerance", m.gcode.chord_tolerance);
         non_negative(source, "gcode.acceleration", m.gcode.acceleration);
         positive(source, "gcode.max_segment", m.gcode.max_segment);
+        positive(source, "gcode.speed_tolerance", m.gcode.speed_tolerance);
+        non_negative(source, "gcode.min_segment_s", m.gcode.min_segment_s);
         if (m.gcode.planner_blocks < 1) fail(source, "gcode.planner_blocks", "must be ≥ 1");
     }
     if (m.dialect == Dialect::ebb) {
@@ -396,11 +404,12 @@ json machine_to_json(const MachineProfile& m) {
         j["actuators"].push_back({{"name", a.name}, {"unit", a.unit}, {"velocity", a.velocity},
                                   {"acceleration", a.acceleration}, {"jerk", a.jerk}, {"steps_per_unit", a.steps_per_unit}});
     j["pen"] = {{"kind", to_string(m.pen.kind)}, {"up", m.pen.up},         {"down", m.pen.down},
-                {"z_feed", m.pen.z_feed},        {"lift_s", m.pen.lift_s}, {"lower_s", m.pen.lower_s},
+                {"z_feed", m.pen.z_feed}, {"z_acceleration", m.pen.z_acceleration},        {"lift_s", m.pen.lift_s}, {"lower_s", m.pen.lower_s},
                 {"servo_rate", m.pen.servo_rate}};
     j["gcode"] = {{"junction_deviation", m.gcode.junction_deviation}, {"chord_tolerance", m.gcode.chord_tolerance},
                   {"acceleration", m.gcode.acceleration}, {"planner_blocks", m.gcode.planner_blocks},
-                  {"max_segment", m.gcode.max_segment}};
+                  {"max_segment", m.gcode.max_segment}, {"speed_tolerance", m.gcode.speed_tolerance},
+                  {"min_segment_s", m.gcode.min_segment_s}};
     j["ebb"] = {{"microstepping", m.ebb.microstepping}, {"min_move_ms", m.ebb.min_move_ms},
                 {"max_move_ms", m.ebb.max_move_ms}, {"chord_tolerance", m.ebb.chord_tolerance}};
     j["setpoints"] = {{"rate_hz", m.setpoints.rate_hz}};

@@ -199,7 +199,8 @@ Timeline build_timeline(const Trajectory& input, const MachineProfile& m, const 
     }
 
     const bool z_pen = m.pen.kind == PenKind::z_axis;
-    const double z_time = z_pen ? std::abs(m.pen.up - m.pen.down) / (m.pen.z_feed / 60.0) : 0.0;
+    // A Z pen move is a block of its own (the dwell after it synchronises): the firmware's trapezoid.
+    const double z_time = z_pen ? make_trapezoid(std::abs(m.pen.up - m.pen.down), m.pen.z_feed / 60.0, m.pen.z_acceleration, 0.0).duration : 0.0;
     double t = 0.0;
     auto push = [&](Phase p) {
         p.start = t;
@@ -212,8 +213,9 @@ Timeline build_timeline(const Trajectory& input, const MachineProfile& m, const 
         p.kind = kind;
         p.from = p.to = at;
         p.gesture = g;
-        p.z_time = z_time;
-        p.duration = quantise(z_time + (kind == PhaseKind::pen_up ? m.pen.lift_s : m.pen.lower_s), quantum);
+        // Machines power on with the pen raised: the first lift is planned as no Z motion.
+        p.z_time = tl.phases.empty() ? 0.0 : z_time;
+        p.duration = quantise(p.z_time + (kind == PhaseKind::pen_up ? m.pen.lift_s : m.pen.lower_s), quantum);
         push(p);
     };
     auto travel = [&](Vec2 to, std::uint32_t g) {

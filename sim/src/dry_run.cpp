@@ -7,7 +7,9 @@
 #include <map>
 #include <unordered_map>
 
+#include "ductus/motion/firmware_model.hpp"
 #include "ductus/planner/errors.hpp"
+#include "ductus/sim/grbl_planner.hpp"
 #include "ductus/sim/loopback.hpp"
 #include "ductus/sim/machine_config.hpp"
 
@@ -23,8 +25,8 @@ struct Piece {
     double t0 = 0.0, t1 = 0.0;
     Vec2 p0, p1;
     bool pen = false;
-    double accel = 0.0;  ///< > 0: trapezoid with this acceleration and top speed vmax; 0: constant speed
-    double vmax = 0.0;
+    bool firmware = false;         ///< a G-code block: follows `block`'s trapezoid (3-D length)
+    motion::FirmwareBlock block;
 };
 
 // Position along a piece at time t (trapezoid or constant speed) and speed there.
@@ -38,33 +40,15 @@ void piece_state(const Piece& pc, double t, Vec2& p, double& v) {
     }
     const double tau = std::clamp(t - pc.t0, 0.0, T);
     double s = 0.0;
-    if (pc.accel > 0.0) {
-        const double a = pc.accel;
-        const double vp = std::min(pc.vmax, std::sqrt(a * L));  // peak (triangle if the top is not reached)
-        const double ta = vp / a;
-        if (tau < ta) {
-            s = 0.5 * a * tau * tau;
-            v = a * tau;
-        } else if (tau < T - ta) {
-            s = 0.5 * a * ta * ta + vp * (tau - ta);
-            v = vp;
-        } else {
-            const double r = T - tau;
-            s = L - 0.5 * a * r * r;
-            v = a * r;
-        }
+    if (pc.firmware) {
+        s = pc.block.distance_at(tau, &v) * L / pc.block.length;  // the block's length may include Z
+        v *= L / pc.block.length;
     } else {
         v = L / T;
         s = v * tau;
     }
     const Vec2 u = (pc.p1 - pc.p0) / L;
     p = pc.p0 + u * std::min(s, L);
-}
-
-double trapezoid_time(double L, double a, double vmax) {
-    if (L <= 0.0) return 0.0;
-    if (vmax * vmax / a >= L) return 2.0 * std::sqrt(L / a);
-    return L / vmax + vmax / a;
 }
 
 Trajectory sample_pieces(const std::vector<Piece>& pieces, double rate_hz) {
@@ -128,12 +112,32 @@ std::map<char, double> words(std::string_view line) {
     return w;
 }
 
+// The firmware plans every run of moves between synchronising commands (dwells, pen/spindle
+// changes, program end) from rest to rest: recompute it with the same model the compiler uses.
 std::vector<Piece> gcode_pieces(std::string_view text, const motion::MachineProfile& m) {
     const SimGrblOptions g = grbl_options_for(m);
+    motion::FirmwareLimits lim;
     const Axes rate = g.settings.max_rate_mm_min();
-    const Axes acc = g.settings.acceleration_mm_s2();
+    lim.acceleration = g.settings.acceleration_mm_s2();
+    for (std::size_t i = 0; i < 3; ++i) lim.max_rate[i] = rate[i] / 60.0;
+    lim.junction_deviation = g.settings.junction_deviation();
+    lim.lookahead_blocks = GrblPlanner::kCapacity;
+    lim.steps_per_mm = g.settings.steps_per_mm();
     std::vector<Piece> pieces;
+    std::vector<Piece> run;
+    std::vector<motion::FirmwareBlock> blocks;
     double t = 0.0;
+    auto flush = [&] {
+        motion::plan_firmware_run(blocks, lim);
+        for (std::size_t k = 0; k < run.size(); ++k) {
+            run[k].block = blocks[k];
+            run[k].t0 = t;
+            run[k].t1 = t += blocks[k].duration;
+            pieces.push_back(run[k]);
+        }
+        run.clear();
+        blocks.clear();
+    };
     double x = g.start_position[0], y = g.start_position[1], z = g.start_position[2], feed = 0.0, spindle_s = 0.0;
     bool spindle_on = false, absolute = true, inches = false;
     int motion = 0;
@@ -153,6 +157,8 @@ std::vector<Piece> gcode_pieces(std::string_view text, const motion::MachineProf
         if (w.count('a')) absolute = true;
         if (w.count('r')) absolute = false;
         if (w.count('F')) feed = w.at('F') * (inches ? 25.4 : 1.0);
+        // Spindle (pen) changes synchronise: the planner runs empty first.
+        if (w.count('S') || w.count('3') || w.count('5') || w.count('D') || w.count('?')) flush();
         if (w.count('S')) spindle_s = w.at('S');
         if (w.count('3')) spindle_on = true;
         if (w.count('5')) spindle_on = false;
@@ -160,7 +166,7 @@ std::vector<Piece> gcode_pieces(std::string_view text, const motion::MachineProf
         if (w.count('1')) motion = 1;
         if (w.count('D')) {
             const double p = w.count('P') ? w.at('P') : 0.0;
-            pieces.push_back({t, t + p, {x, y}, {x, y}, pen()});
+            pieces.push_back({t, t + p, {x, y}, {x, y}, pen(), false, {}});
             t += p;
             continue;
         }
@@ -169,32 +175,18 @@ std::vector<Piece> gcode_pieces(std::string_view text, const motion::MachineProf
         if (w.count('X')) nx = absolute ? w.at('X') * unit : x + w.at('X') * unit;
         if (w.count('Y')) ny = absolute ? w.at('Y') * unit : y + w.at('Y') * unit;
         if (w.count('Z')) nz = absolute ? w.at('Z') * unit : z + w.at('Z') * unit;
-        const double dx = nx - x, dy = ny - y, dz = nz - z;
-        const double L3 = std::sqrt(dx * dx + dy * dy + dz * dz);
-        if (L3 > 0.0) {
-            const Axes u{dx / L3, dy / L3, dz / L3};
-            double a_lim = 1e38, v_lim = 1e38;
-            for (int i = 0; i < 3; ++i) {
-                if (u[i] != 0.0) {
-                    a_lim = std::min(a_lim, acc[i] / std::fabs(u[i]));
-                    v_lim = std::min(v_lim, rate[i] / 60.0 / std::fabs(u[i]));
-                }
-            }
-            Piece pc{t, t, {x, y}, {nx, ny}, pen()};
-            if (motion == 0) {
-                pc.accel = a_lim;
-                pc.vmax = v_lim;
-                pc.t1 = t + trapezoid_time(L3, a_lim, v_lim);
-            } else {
-                const double v = std::min(feed / 60.0, v_lim);
-                pc.t1 = t + (v > 0.0 ? L3 / v : 0.0);
-            }
+        motion::FirmwareBlock b = motion::firmware_block({x, y, z}, {nx, ny, nz}, lim);
+        if (b.length > 0.0) {  // a line of no steps is dropped by the firmware
+            b.feed = motion == 0 ? 1e300 : feed / 60.0;  // G0 runs at the axes' rates
+            if (b.feed <= 0.0) continue;                  // GRBL refuses G1 without a feed (error:22)
+            Piece pc{t, t, {x, y}, {nx, ny}, false, true, {}};
             x = nx, y = ny, z = nz;
             pc.pen = pen();
-            pieces.push_back(pc);
-            t = pc.t1;
+            run.push_back(pc);
+            blocks.push_back(b);
         }
     }
+    flush();
     return pieces;
 }
 
@@ -225,12 +217,12 @@ std::vector<Piece> ebb_pieces(std::string_view text, const motion::MachineProfil
             const Vec2 a = xy();
             m1 += f[1];
             m2 += f.size() > 2 ? f[2] : 0.0;
-            pieces.push_back({t, t + d, a, xy(), pen});
+            pieces.push_back({t, t + d, a, xy(), pen, false, {}});
             t += d;
         } else if ((name == "SP" || name == "sp") && !f.empty()) {
             pen = f[0] == 0.0;
             const double d = f.size() > 1 ? f[1] / 1000.0 : 0.0;
-            pieces.push_back({t, t + d, xy(), xy(), pen});
+            pieces.push_back({t, t + d, xy(), xy(), pen, false, {}});
             t += d;
         } else if ((name == "LM" || name == "lm") && f.size() >= 6) {
             // Duration from the same tick integration the board does (constant-acceleration chord).
@@ -243,7 +235,7 @@ std::vector<Piece> ebb_pieces(std::string_view text, const motion::MachineProfil
             const Vec2 a = xy();
             m1 += f[1];
             m2 += f[4];
-            pieces.push_back({t, t + d, a, xy(), pen});
+            pieces.push_back({t, t + d, a, xy(), pen, false, {}});
             t += d;
         }
     }

@@ -23,7 +23,7 @@ SimGrblOptions grbl_options_for(const motion::MachineProfile& m) {
         o.pen_z_threshold = 0.5 * (m.pen.up + m.pen.down);
         o.start_position = {m.home.x, m.home.y, m.pen.up};  // powered on with the pen raised
         s[112] = std::max(s[112], m.pen.z_feed);
-        s[122] = std::max(s[122], 100.0);
+        s[122] = m.pen.z_acceleration;
     } else {
         o.pen = PenSource::Spindle;
         o.pen_spindle_threshold = std::max(1.0, 0.5 * (m.pen.up + m.pen.down));

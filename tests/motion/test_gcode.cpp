@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "ductus/motion/compile.hpp"
+#include "ductus/motion/firmware_model.hpp"
 #include "ductus/motion/kinematics.hpp"
 #include "motion_test_support.hpp"
 
@@ -83,7 +84,23 @@ TEST_CASE("G-code parses back into a path within the chord tolerance, with exact
         std::vector<std::vector<Vec2>> drawn;
         Vec2 at = m.home;
         bool down = false, in_run = false, saw_g21 = false, saw_g90 = false;
-        double g1_seconds = 0.0, dwell_seconds = 0.0;
+        double dwell_seconds = 0.0;
+        // The firmware's time for the text: runs of G1 blocks between synchronising commands.
+        const FirmwareLimits limits = firmware_limits(m);
+        std::vector<FirmwareBlock> run;
+        double firmware_seconds = 0.0;
+        std::array<double, 3> pos{m.home.x, m.home.y, m.pen.kind == PenKind::z_axis ? m.pen.up : 0.0};
+        auto flush = [&] {
+            plan_firmware_run(run, limits);
+            for (const FirmwareBlock& b : run) firmware_seconds += b.duration;
+            run.clear();
+        };
+        auto block = [&](std::array<double, 3> to, double feed_mm_min) {
+            FirmwareBlock b = firmware_block(pos, to, limits);
+            b.feed = feed_mm_min / 60.0;
+            if (b.length > 0.0) run.push_back(b);
+            pos = to;
+        };
         std::size_t count = 0;
         while (std::getline(lines, line)) {
             ++count;
@@ -91,28 +108,31 @@ TEST_CASE("G-code parses back into a path within the chord tolerance, with exact
             const ParsedLine pl = parse_line(line);
             if (pl.code == "G21") saw_g21 = true;
             if (pl.code == "G90") saw_g90 = true;
+            if (pl.code[0] == 'M' || pl.code == "G4") flush();
             if (m.pen.kind == PenKind::servo) {
                 if (pl.code == "M3") down = pl.s.value == m.pen.down;
                 if (pl.code == "M5") down = false;
             } else if (pl.z.has) {
                 down = pl.z.value == m.pen.down;
                 REQUIRE(pl.f.has);
-                g1_seconds += std::abs(m.pen.up - m.pen.down) / (pl.f.value / 60.0);
+                block({pos[0], pos[1], pl.z.value}, pl.f.value);
             }
             if (pl.code == "G4") dwell_seconds += m.dialect == Dialect::marlin ? pl.p.value / 1000.0 : pl.p.value;
             if ((pl.code == "G0" || pl.code == "G1") && (pl.x.has || pl.y.has)) {
                 const Vec2 to{pl.x.has ? pl.x.value : at.x, pl.y.has ? pl.y.value : at.y};
+                if (pl.code == "G0") block({to.x, to.y, pos[2]}, 1e300);
                 if (pl.code == "G1" && !down) {
                     // Pen-up travel is a G1 at the planned travel feed (GRBL would run G0 at $11x).
                     REQUIRE((m.dialect == Dialect::grbl || m.dialect == Dialect::marlin));
                     REQUIRE(pl.f.has);
                     REQUIRE(pl.f.value >= 1.0);
+                    block({to.x, to.y, pos[2]}, pl.f.value);
                     in_run = false;
                 } else if (pl.code == "G1") {
                     REQUIRE(down);
                     REQUIRE(pl.f.has);
                     REQUIRE(pl.f.value >= 1.0);
-                    g1_seconds += distance(at, to) / (pl.f.value / 60.0);
+                    block({to.x, to.y, pos[2]}, pl.f.value);
                     if (!in_run) drawn.push_back({at});
                     drawn.back().push_back(to);
                     in_run = true;
@@ -144,14 +164,19 @@ TEST_CASE("G-code parses back into a path within the chord tolerance, with exact
 
         // Planned durations: the commands add up to the reported duration, and the text's own G1
         // lengths/feeds and dwells agree with the commands.
-        double sum = 0.0, g0_seconds = 0.0;
+        double sum = 0.0;
         for (const Command& c : program.commands) {
             CHECK(c.start_s == Approx(sum).margin(1e-9));
             sum += c.duration_s;
-            if (c.kind == CommandKind::travel && (c.text.rfind("G0", 0) == 0 || c.text.rfind("G1", 0) == 0)) g0_seconds += c.duration_s;
         }
         CHECK(sum == Approx(report.duration_s).margin(1e-9));
-        CHECK(g1_seconds + dwell_seconds + g0_seconds == Approx(report.duration_s).epsilon(1e-6));
+        // The feeds are chosen so that the firmware, with its own acceleration and junctions, takes
+        // the planned time: the text walked through that model lasts what the report says. (The
+        // polargraph's travel is planned for its joints, not as one Cartesian block.)
+        flush();
+        const bool cartesian = m.kinematics.kind == KinematicsKind::cartesian;
+        CHECK(firmware_seconds + dwell_seconds == Approx(report.duration_s).epsilon(cartesian ? 1e-3 : 3e-2));
+        CHECK(std::abs(report.firmware_lag_s) < 2e-3 * report.duration_s);
 
         // Feeds follow the planned profile: the program reaches each G1's end when the planned
         // trajectory (same layout, scaling, travel) is there.
@@ -162,7 +187,7 @@ TEST_CASE("G-code parses back into a path within the chord tolerance, with exact
             if (c.kind != CommandKind::draw || c.feed_mm_min <= 0.0) continue;
             worst_timing = std::max(worst_timing, distance(c.end, at_time(tl.trajectory, c.start_s + c.duration_s)));
         }
-        CHECK(worst_timing < 0.02);
+        CHECK(worst_timing < 0.005);
         CHECK(report.time_scale >= 1.0);
         CHECK(report.pen_down_mm > 100.0);
         CHECK(report.pen_up_mm > 0.0);

@@ -78,32 +78,29 @@ TEST_CASE("A compiled EBB program ends on its planned end point, in steps", "[si
     CHECK(ebb.starved_s() < 1e-3);
 }
 
-TEST_CASE("A ΣΛ drawing compiled for grbl-servo runs on SimGrbl along the planned path", "[sim][e2e]") {
-    const Compiled c = compile_loops("grbl-servo");
-    const sim::DryRunResult r =
-        sim::dry_run(c.program.text(), sim::ProgramKind::gcode, c.machine, {}, c.planned);
-    CHECK(r.errors == 0);
-    CHECK(r.alarms == 0);
-    CHECK(r.bytes_lost == 0);
-    CHECK(r.fidelity.path_deviation_mm <= 0.05);
-    std::size_t executable = 0;  // comment-only lines are answered but carry no command
-    for (const auto& cmd : c.program.commands) executable += !cmd.text.empty() && cmd.text[0] != ';' && cmd.text[0] != '(';
-    CHECK(r.lines == executable);
-    // What GRBL does to the timing: pen-up G0 runs at the axes' maximum rate, faster than the
-    // profile's travel speed the timeline assumes, and segments whose feed change exceeds 2aL
-    // cost time. The executed duration stays within 10 % of the estimate.
-    CHECK(std::fabs(r.fidelity.duration_ratio - 1.0) < 0.10);
-}
-
-// The issue's acceptance goal for grbl-servo. It fails with the current emitter (executed 4 % shorter
-// than planned, shape error ≈ 0.5): hidden until motion's G-code travel and feed choice follow the
-// firmware; run with `test_sim "[.grbl-fidelity-goal]"`.
-TEST_CASE("grbl-servo fidelity goal: shape error ≤ 5 %, duration within 2 %", "[.grbl-fidelity-goal]") {
-    const Compiled c = compile_loops("grbl-servo");
-    const sim::DryRunResult r =
-        sim::dry_run(c.program.text(), sim::ProgramKind::gcode, c.machine, {}, c.planned);
-    CHECK(r.fidelity.duration_s == Approx(c.report.duration_s).epsilon(0.02));
-    CHECK(r.fidelity.shape_error <= 0.05);
+TEST_CASE("A ΣΛ drawing compiled for GRBL runs on SimGrbl along the planned path, on the planned time", "[sim][e2e]") {
+    for (const char* machine : {"grbl-servo", "grbl-z"}) {
+        INFO(machine);
+        const Compiled c = compile_loops(machine);
+        const sim::DryRunResult r =
+            sim::dry_run(c.program.text(), sim::ProgramKind::gcode, c.machine, {}, c.planned);
+        CHECK(r.errors == 0);
+        CHECK(r.alarms == 0);
+        CHECK(r.bytes_lost == 0);
+        CHECK(r.fidelity.path_deviation_mm <= 0.05);
+        std::size_t executable = 0;  // comment-only lines are answered but carry no command
+        for (const auto& cmd : c.program.commands) executable += !cmd.text.empty() && cmd.text[0] != ';' && cmd.text[0] != '(';
+        CHECK(r.lines == executable);
+        // Against the ΣΛ timeline itself (not the program): the feeds are chosen for GRBL's own
+        // acceleration and junctions, so the executed speed profile keeps the planned one.
+        CHECK(r.fidelity.duration_s == Approx(c.report.duration_s).epsilon(0.01));
+        CHECK(r.fidelity.shape_error <= 0.03);
+        CHECK(r.fidelity.speed_error <= 0.08);
+        // Against the firmware model of the program (the dry run's default plan).
+        const sim::DryRunResult m = sim::dry_run(c.program.text(), sim::ProgramKind::gcode, c.machine, {});
+        CHECK(m.fidelity.duration_ratio == Approx(1.0).epsilon(0.005));
+        CHECK(m.fidelity.shape_error <= 0.03);
+    }
 }
 
 TEST_CASE("ductus sim run writes the report fields and the files", "[sim][e2e][cli]") {

@@ -72,6 +72,7 @@ struct PenMechanism {
     double up = 0.0;          ///< servo S value / Z height (mm) / EBB servo position
     double down = 0.0;        ///< same for pen down
     double z_feed = 600.0;    ///< mm/min, Z pen only
+    double z_acceleration = 100.0;  ///< mm/s², Z pen only: the firmware's Z acceleration ($122)
     double lift_s = 0.15;     ///< settle time after lifting (s)
     double lower_s = 0.15;    ///< settle time after lowering (s)
     double servo_rate = 0.0;  ///< EBB: SC,11/SC,12 servo rate (0 = firmware default)
@@ -87,6 +88,8 @@ struct GcodeSettings {
     double acceleration = 0.0;         ///< mm/s² the firmware uses ($120/$121); 0 = the smallest actuator limit
     int planner_blocks = 15;           ///< look-ahead the firmware has
     double max_segment = 5.0;          ///< mm, upper bound on one G1 (keeps the look-ahead fed)
+    double speed_tolerance = 0.1;      ///< largest planned speed change within one G1, relative to its feed
+    double min_segment_s = 0.005;      ///< G1s shorter in time are not split for speed (the link must keep up)
     friend bool operator==(const GcodeSettings&, const GcodeSettings&) = default;
 };
 

@@ -80,6 +80,7 @@ struct ProgramReport {
     std::size_t junction_limited = 0;  ///< G-code junctions where the firmware's junction speed is below the planned feed
     std::size_t accel_limited = 0;     ///< G-code segments whose speed change exceeds 2aL
     std::size_t lookahead_limited = 0; ///< G-code segments faster than √(2a·Σ L) over the planner's look-ahead
+    double firmware_lag_s = 0.0;       ///< G-code: how much longer the firmware's planner takes than planned (planned changes of speed it cannot follow)
     std::size_t clipped_samples = 0;   ///< samples dropped by --clip
     Vec2 bbox_min, bbox_max;           ///< placed drawing, machine mm
     std::vector<ActuatorPeak> peaks;

@@ -1,0 +1,185 @@
+#include "ductus/motion/firmware_model.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include "ductus/motion/machine.hpp"
+
+namespace ductus::motion {
+namespace {
+
+using Axes = std::array<double, 3>;
+
+/// GRBL's limit_value_by_axis_maximum: the largest value along `u` that keeps every axis within its limit.
+double limit_along(const Axes& per_axis, const Axes& u) {
+    double v = 1e300;
+    for (std::size_t i = 0; i < 3; ++i)
+        if (std::abs(u[i]) > 1e-12) v = std::min(v, per_axis[i] / std::abs(u[i]));
+    return v;
+}
+
+double junction_speed_sqr(const Axes& u_prev, const Axes& u, const FirmwareLimits& lim) {
+    double cos_theta = 0.0;
+    Axes j{};
+    for (std::size_t i = 0; i < 3; ++i) {
+        cos_theta -= u_prev[i] * u[i];
+        j[i] = u[i] - u_prev[i];
+    }
+    if (cos_theta > 0.999999) return 0.0;     // reversal: GRBL's MINIMUM_JUNCTION_SPEED
+    if (cos_theta < -0.999999) return 1e300;  // straight on
+    const double norm = std::sqrt(j[0] * j[0] + j[1] * j[1] + j[2] * j[2]);
+    for (double& c : j) c /= norm;
+    const double sin_half = std::sqrt(0.5 * (1.0 - cos_theta));
+    return std::max(0.0, limit_along(lim.acceleration, j) * lim.junction_deviation * sin_half / (1.0 - sin_half));
+}
+
+/// Peak speed of a block: the nominal speed, or less when it cannot get there and back in time.
+double peak_speed(const FirmwareBlock& b) {
+    const double v0 = b.entry_speed, v1 = b.exit_speed, a = b.acceleration, f = b.nominal_speed;
+    const double up = (f * f - v0 * v0) / (2.0 * a), down = (f * f - v1 * v1) / (2.0 * a);
+    if (up + down <= b.length) return f;
+    return std::sqrt(std::max({0.5 * (2.0 * a * b.length + v0 * v0 + v1 * v1), v0 * v0, v1 * v1}));
+}
+
+double block_duration(const FirmwareBlock& b) {
+    const double v0 = b.entry_speed, v1 = b.exit_speed, a = b.acceleration;
+    const double peak = peak_speed(b);
+    const double up = (peak * peak - v0 * v0) / (2.0 * a), down = (peak * peak - v1 * v1) / (2.0 * a);
+    const double cruise = std::max(0.0, b.length - up - down);
+    return (peak - v0) / a + (peak - v1) / a + (peak > 0.0 ? cruise / peak : 0.0);
+}
+
+}  // namespace
+
+FirmwareLimits firmware_limits(const MachineProfile& m) {
+    FirmwareLimits f;
+    const double accel = m.gcode.acceleration > 0.0 ? m.gcode.acceleration
+                                                    : std::min(m.actuators[0].acceleration, m.actuators[1].acceleration);
+    f.acceleration = {accel, accel, m.pen.z_acceleration};
+    f.max_rate = {m.actuators[0].velocity, m.actuators[1].velocity, m.pen.z_feed / 60.0};
+    f.junction_deviation = m.gcode.junction_deviation;
+    f.lookahead_blocks = static_cast<std::size_t>(std::max(1, m.gcode.planner_blocks));
+    if (m.kinematics.kind == KinematicsKind::cartesian)
+        f.steps_per_mm = {m.actuators[0].steps_per_unit, m.actuators[1].steps_per_unit, 0.0};
+    return f;
+}
+
+FirmwareBlock firmware_block(const Axes& from, const Axes& to, const FirmwareLimits& lim) {
+    FirmwareBlock b;
+    Axes d{};
+    double length2 = 0.0;
+    for (std::size_t i = 0; i < 3; ++i) {
+        const double spm = lim.steps_per_mm[i];
+        d[i] = spm > 0.0 ? (std::round(to[i] * spm) - std::round(from[i] * spm)) / spm : to[i] - from[i];
+        length2 += d[i] * d[i];
+    }
+    b.length = std::sqrt(length2);
+    if (b.length > 0.0)
+        for (std::size_t i = 0; i < 3; ++i) b.unit[i] = d[i] / b.length;
+    return b;
+}
+
+double FirmwareBlock::distance_at(double t, double* speed) const {
+    const double a = acceleration, v0 = entry_speed, v1 = exit_speed;
+    const double peak = peak_speed(*this);
+    const double t_up = (peak - v0) / a, t_down = (peak - v1) / a;
+    const double up = (peak * peak - v0 * v0) / (2.0 * a);
+    const double cruise_s = std::max(0.0, duration - t_up - t_down);
+    t = std::clamp(t, 0.0, duration);
+    double v = 0.0, s = 0.0;
+    if (t < t_up) {
+        v = v0 + a * t;
+        s = (v0 + v) * 0.5 * t;
+    } else if (t < t_up + cruise_s) {
+        v = peak;
+        s = up + peak * (t - t_up);
+    } else {
+        const double r = std::max(0.0, duration - t);  // time left
+        v = v1 + a * r;
+        s = length - (v1 + v) * 0.5 * r;
+    }
+    if (speed) *speed = v;
+    return std::clamp(s, 0.0, length);
+}
+
+void plan_firmware_run(std::span<FirmwareBlock> run, const FirmwareLimits& lim) {
+    const std::size_t n = run.size();
+    if (n == 0) return;
+    std::vector<double> entry2(n + 1, 0.0);
+    for (FirmwareBlock& b : run) {
+        b.acceleration = limit_along(lim.acceleration, b.unit);
+        b.nominal_speed = std::min(b.feed, limit_along(lim.max_rate, b.unit));
+    }
+    // Largest entry speed² allowed by the junction, both nominal speeds and the look-ahead (the
+    // planner must be able to stop within the blocks it holds).
+    const std::size_t blocks = std::max<std::size_t>(1, lim.lookahead_blocks);
+    double window = 0.0;  // Σ 2·a·L over blocks k … k+B−1
+    for (std::size_t j = 0; j < std::min(n, blocks); ++j) window += 2.0 * run[j].acceleration * run[j].length;
+    for (std::size_t k = 0; k < n; ++k) {
+        if (k > 0) {
+            const double vj2 = junction_speed_sqr(run[k - 1].unit, run[k].unit, lim);
+            const double v_prev = run[k - 1].nominal_speed, v = run[k].nominal_speed;
+            entry2[k] = std::min({vj2, v_prev * v_prev, v * v, window});
+        }
+        window -= 2.0 * run[k].acceleration * run[k].length;
+        if (k + blocks < n) window += 2.0 * run[k + blocks].acceleration * run[k + blocks].length;
+    }
+    // Reverse pass from rest at the end, forward pass from rest at the start.
+    for (std::size_t k = n; k-- > 0;) entry2[k] = std::min(entry2[k], entry2[k + 1] + 2.0 * run[k].acceleration * run[k].length);
+    entry2[0] = 0.0;
+    for (std::size_t k = 0; k < n; ++k)
+        entry2[k + 1] = std::min(entry2[k + 1], entry2[k] + 2.0 * run[k].acceleration * run[k].length);
+    for (std::size_t k = 0; k < n; ++k) {
+        FirmwareBlock& b = run[k];
+        b.entry_speed = std::sqrt(entry2[k]);
+        b.exit_speed = std::sqrt(entry2[k + 1]);
+        b.duration = block_duration(b);
+    }
+}
+
+double match_firmware_feeds(std::span<FirmwareBlock> run, const FirmwareLimits& lim, double min_feed, double max_boost) {
+    for (FirmwareBlock& b : run) b.feed = std::max(min_feed, std::min(b.length / b.target_s, limit_along(lim.max_rate, b.unit)));
+    // D ≈ L/F + (time lost accelerating): F ← F·D/T converges at the rate lost/T per round.
+    auto converge = [&](std::span<const double> aim) {
+        for (int round = 0; round < 40; ++round) {
+            plan_firmware_run(run, lim);
+            double worst = 0.0;
+            for (std::size_t k = 0; k < run.size(); ++k) {
+                FirmwareBlock& b = run[k];
+                const double cap = std::min(max_boost * b.length / aim[k], limit_along(lim.max_rate, b.unit));
+                const double feed = std::clamp(b.feed * b.duration / aim[k], min_feed, std::max(min_feed, cap));
+                worst = std::max(worst, std::abs(feed - b.feed) / b.feed);
+                b.feed = feed;
+            }
+            if (worst < 1e-6) break;
+        }
+        plan_firmware_run(run, lim);
+    };
+    std::vector<double> aim(run.size());
+    for (std::size_t k = 0; k < run.size(); ++k) aim[k] = run[k].target_s;
+    converge(aim);
+    // Where the firmware cannot follow (a planned change of speed beyond its acceleration), the
+    // blocks after it aim a share of the time behind earlier, so the error decays instead of
+    // accumulating along the run. Blocks that were late stay as late.
+    constexpr double kRecovery = 0.2;
+    double behind = 0.0;
+    bool any_late = false;
+    for (std::size_t k = 0; k < run.size(); ++k) {
+        const double late = run[k].duration - run[k].target_s;
+        if (late > 1e-6 * run[k].target_s) {
+            any_late = true;
+            behind += late;
+        } else {
+            const double catch_up = std::min(kRecovery * behind, 0.3 * run[k].target_s);
+            aim[k] = run[k].target_s - catch_up;
+            behind -= catch_up;
+        }
+    }
+    if (any_late) converge(aim);
+    double late = 0.0;
+    for (const FirmwareBlock& b : run) late += b.duration - b.target_s;
+    return late;
+}
+
+}  // namespace ductus::motion
