@@ -55,11 +55,13 @@ public:
     }
     /// G4 for `seconds`, in the firmware's whole milliseconds; the rounding is carried into the
     /// next dwell so that the program clock does not drift from the plan.
-    void dwell(CommandKind kind, double seconds) {
-        if (seconds <= 0.0) return;
-        const double ms = std::round((seconds + dwell_carry_) * 1000.0);
+    /// `stop`: the plan stops here, so a dwell that rounds to nothing is still written (G4 P0
+    /// makes the firmware come to rest).
+    void dwell(CommandKind kind, double seconds, bool stop = false) {
+        if (seconds <= 0.0 && !stop) return;
+        const double ms = std::max(0.0, std::round((seconds + dwell_carry_) * 1000.0));
         dwell_carry_ += seconds - ms / 1000.0;
-        if (ms <= 0.0) return;
+        if (ms <= 0.0 && !stop) return;
         std::string s = "G4 P";
         // GRBL reads P in seconds, Marlin in milliseconds.
         if (marlin_) put(s, ms, 0);
@@ -109,6 +111,20 @@ public:
         put(s, feed, 2);
         line(CommandKind::travel, std::move(s), duration, feed);
     }
+    /// A G1 of no whole step: the firmware drops it, so it takes no time and its planned time
+    /// goes to the next dwell or run.
+    void dropped_move(Vec2 to, double seconds, double feed) {
+        double feed_mm_min = std::max(kMinFeed, round_to(feed * 60.0, 0.01));
+        at = to;
+        std::string s = "G1 X";
+        put(s, to.x, 3);
+        s += " Y";
+        put(s, to.y, 3);
+        s += " F";
+        put(s, feed_mm_min, 2);
+        line(CommandKind::draw, std::move(s), 0.0, feed_mm_min);
+        dwell_carry_ += seconds;
+    }
     /// Planned dwell time the G4s have not spent (±0.5 ms): the next motion takes it up.
     double take_dwell_carry() {
         const double c = dwell_carry_;
@@ -117,12 +133,13 @@ public:
     }
     /// One G1 to `to` lasting `seconds` on the plan at the cruise feed `feed` (mm/s) the firmware
     /// needs to take that long; below the firmware's minimum feed, the rest of the time is a dwell.
-    void feed_move(Vec2 to, double length, double seconds, double feed) {
+    /// `moved_mm`: the length the firmware moves (whole steps), if known.
+    void feed_move(Vec2 to, double length, double seconds, double feed, double moved_mm = -1.0) {
         double feed_mm_min = round_to(feed * 60.0, 0.01);
         double duration = seconds;
         if (feed_mm_min < kMinFeed) {
             feed_mm_min = kMinFeed;
-            duration = length / (feed_mm_min / 60.0);
+            duration = (moved_mm >= 0.0 ? moved_mm : length) / (feed_mm_min / 60.0);
         }
         at = to;
         std::string s = "G1 X";
@@ -184,16 +201,28 @@ struct Piece {
 void emit_pieces(GcodeWriter& w, const std::vector<Piece>& pieces, const FirmwareLimits& lim, ProgramReport& r,
                  std::vector<Segment>& segments) {
     const double min_feed = kMinFeed / 60.0;
-    auto slow = [&](const Piece& p) { return p.length <= 0.0 || p.length / p.seconds < min_feed; };
+    // Slower than the firmware's minimum feed over the steps it will actually move.
+    auto moved_mm = [&](const Piece& p) { return firmware_block({p.from.x, p.from.y, 0.0}, {p.to.x, p.to.y, 0.0}, lim).length; };
+    auto slow = [&](const Piece& p) {
+        if (p.length <= 0.0) return true;
+        const double steps_mm = moved_mm(p);
+        return steps_mm > 0.0 && steps_mm / p.seconds < min_feed;
+    };
     std::vector<FirmwareBlock> run;
-    std::vector<std::size_t> block_of;  // piece → its block in `run` (a chord of no steps joins the previous block)
+    std::vector<std::size_t> block_of;  // piece → its block in `run`
     std::size_t i = 0;
     while (i < pieces.size()) {
         const Piece& p = pieces[i];
-        if (slow(p)) {
-            if (p.length <= 0.0) w.dwell(CommandKind::draw, p.seconds);
-            else {
-                w.feed_move(p.to, p.length, p.seconds, p.length / p.seconds);
+        const double moved = moved_mm(p);
+        const bool moves = moved > 0.0;
+        if (slow(p) || !moves) {
+            if (p.length <= 0.0) w.dwell(CommandKind::draw, p.seconds, true);
+            else if (!moves) {
+                w.dropped_move(p.to, p.seconds, p.length / p.seconds);
+                segments.push_back({p.from, p.to, p.length, p.length / p.seconds});
+                ++r.motion_segments;
+            } else {
+                w.feed_move(p.to, p.length, p.seconds, moved / p.seconds, moved);
                 segments.push_back({p.from, p.to, p.length, min_feed});
                 ++r.motion_segments;
             }
@@ -203,9 +232,9 @@ void emit_pieces(GcodeWriter& w, const std::vector<Piece>& pieces, const Firmwar
         std::size_t end = i;
         run.clear();
         block_of.clear();
-        // A chord of no whole step is dropped by the firmware: its time goes to the next block that
-        // moves (or, at the end of the run, the one before).
-        double pending_s = 0.0, first_extra_s = 0.0;
+        // The run starts with a chord that moves. A later chord of no whole step is dropped by the
+        // firmware: its time goes to the next block that moves (at the end, to the one before).
+        double pending_s = 0.0;
         while (end < pieces.size() && !slow(pieces[end])) {
             const Piece& q = pieces[end++];
             FirmwareBlock b = firmware_block({q.from.x, q.from.y, 0.0}, {q.to.x, q.to.y, 0.0}, lim);
@@ -216,22 +245,18 @@ void emit_pieces(GcodeWriter& w, const std::vector<Piece>& pieces, const Firmwar
             } else {
                 pending_s += q.seconds;
             }
-            block_of.push_back(run.size());  // index + 1; 0: before the first block that moves
+            block_of.push_back(run.size() - 1);
         }
-        if (!run.empty()) {
-            run.back().target_s += pending_s;
-            // The dwell before rounded to whole milliseconds: the run starts that much off the plan.
-            const double carry = std::max(w.take_dwell_carry(), -0.5 * std::min(run.front().target_s, pieces[i].seconds));
-            run.front().target_s += carry;
-            first_extra_s = carry;
-            r.firmware_lag_s += match_firmware_feeds(run, lim, min_feed);
-        }
+        run.back().target_s += pending_s;
+        // Time the G4s before did not spend (whole milliseconds) or lines the firmware dropped:
+        // the run's first block takes it up.
+        const double carry = std::max(w.take_dwell_carry(), -0.5 * run.front().target_s);
+        run.front().target_s += carry;
+        r.firmware_lag_s += match_firmware_feeds(run, lim, min_feed);
         for (std::size_t k = 0; i + k < end; ++k) {
             const Piece& q = pieces[i + k];
-            const std::size_t b = block_of[k];
             // Lines the firmware drops still carry a feed: the one of the block they belong to.
-            const double feed = run.empty() ? q.length / q.seconds : run[b == 0 ? 0 : b - 1].feed;
-            w.feed_move(q.to, q.length, q.seconds + (k == 0 ? first_extra_s : 0.0), feed);
+            w.feed_move(q.to, q.length, q.seconds + (k == 0 ? carry : 0.0), run[block_of[k]].feed);
             segments.push_back({q.from, q.to, q.length, q.length / q.seconds});
             ++r.motion_segments;
         }
@@ -252,6 +277,8 @@ void emit_draw(GcodeWriter& w, const PlacedGesture& g, const MachineProfile& m, 
     const double max_len = m.gcode.max_segment;
     const double speed_tol = m.gcode.speed_tolerance;
     const double min_span_s = m.gcode.min_segment_s;
+    const double step_mm = m.actuators[0].steps_per_unit > 0.0 ? 1.0 / m.actuators[0].steps_per_unit : 0.0125;
+    const double min_speed_split_len = 2.0 * step_mm;
     std::vector<double> speed(s.size());
     for (std::size_t k = 0; k < s.size(); ++k) speed[k] = std::sqrt(dot(s[k].velocity, s[k].velocity));
     std::size_t cur = 0;
@@ -273,8 +300,10 @@ void emit_draw(GcodeWriter& w, const PlacedGesture& g, const MachineProfile& m, 
         if (len > max_len) return false;
         if (chord_deviation2(s, cur, j, p_cur, pj, tol2) > tol2) return false;
         const double span_s = s[j].t - t_cur;
-        if (span_s > min_span_s && len > 0.0) {
-            // The planned speed stays within the tolerance of the chord's mean speed.
+        if (span_s > min_span_s && len > min_speed_split_len) {
+            // The planned speed stays within the tolerance of the chord's mean speed. (Creeping
+            // over less than two steps is not split: the firmware would drop such lines or run
+            // out of lines to plan.)
             const double mean = len / span_s, allowed = speed_tol * mean;
             for (std::size_t k = cur + 1; k <= j; ++k)
                 if (std::abs(speed[k] - mean) > allowed) return false;

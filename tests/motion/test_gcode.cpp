@@ -187,7 +187,8 @@ TEST_CASE("G-code parses back into a path within the chord tolerance, with exact
             if (c.kind != CommandKind::draw || c.feed_mm_min <= 0.0) continue;
             worst_timing = std::max(worst_timing, distance(c.end, at_time(tl.trajectory, c.start_s + c.duration_s)));
         }
-        CHECK(worst_timing < 0.005);
+        // Lines of less than one step take no time (the firmware drops them): within a step.
+        CHECK(worst_timing < 0.002 + (m.actuators[0].steps_per_unit > 0 ? 1.0 / m.actuators[0].steps_per_unit : 0.0));
         CHECK(report.time_scale >= 1.0);
         CHECK(report.pen_down_mm > 100.0);
         CHECK(report.pen_up_mm > 0.0);

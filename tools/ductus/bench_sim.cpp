@@ -15,6 +15,7 @@
 #include "ductus/sim/dry_run.hpp"
 #include "ductus/sim/loopback.hpp"
 #include "ductus/sim/machine_config.hpp"
+#include "inputs.hpp"
 #include "io.hpp"
 
 namespace ductus::cli {
@@ -60,10 +61,12 @@ nlohmann::json steady_occupancy() {
 }
 
 void run_sim_bench(const std::vector<std::string>&) {
-    const Plan plan = parse_plan(read_input(std::string(DUCTUS_SOURCE_DATA_DIR) + "/examples/loops.plan.json"), "loops");
-    const Trajectory input = sample_plan(plan, 1000.0);
     nlohmann::json machines = nlohmann::json::array();
     double virtual_total = 0.0, real_total = 0.0;
+    // The bundled example plan, a reconstructed graffiti tag and a handwritten letter.
+    for (const char* drawing : {"examples/loops.plan.json", "reference/gml/temptTag-2010_6_7_14_52_1.gml",
+                                "reference/handwriting/jules/A.gml"}) {
+    const Trajectory input = sample_plan(load_plan_input(std::string(DUCTUS_SOURCE_DATA_DIR) + "/" + drawing), 1000.0);
     for (const char* name : {"grbl-servo", "grbl-z", "axidraw"}) {
         const motion::MachineProfile m = motion::preset(name);
         const motion::CompileOptions co;
@@ -87,17 +90,20 @@ void run_sim_bench(const std::vector<std::string>&) {
         virtual_total += virtual_s * rounds;
         real_total += simulated;
         const auto& f = r.fidelity;
-        machines.push_back({{"machine", name}, {"commands", program.commands.size()}, {"planned_duration_s", report.duration_s},
+        // Also against the program's own plan (the dry run's default: the firmware model of the text).
+        const sim::Fidelity own = sim::dry_run(text, kind, m, {}).fidelity;
+        machines.push_back({{"drawing", drawing}, {"machine", name}, {"commands", program.commands.size()}, {"planned_duration_s", report.duration_s},
                             {"duration_s", f.duration_s}, {"duration_ratio", f.duration_s / report.duration_s},
                             {"speed_error", f.speed_error}, {"shape_error", f.shape_error},
                             {"path_deviation_mm", f.path_deviation_mm}, {"path_deviation_rms_mm", f.path_deviation_rms_mm},
-                            {"errors", r.errors},
+                            {"errors", r.errors}, {"shape_error_vs_program", own.shape_error},
+                            {"speed_error_vs_program", own.speed_error},
                             {"speedup_simulation", virtual_s * rounds / simulated},
                             {"speedup_dry_run", virtual_s * rounds / real},
                             {"speedup_dry_run_cpu", virtual_s * rounds / cpu}});
     }
+    }
     std::cout << nlohmann::json{{"benchmark", "sim"},
-                                {"drawing", "data/examples/loops.plan.json"},
                                 {"threads", 1},
                                 {"speedup_vs_real_time", virtual_total / real_total},  // simulation alone, wall clock
                                 {"machines", machines},

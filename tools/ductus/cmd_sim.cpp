@@ -109,6 +109,7 @@ struct RunOptions {
     std::string svg;
     std::string report;
     std::string planned;
+    std::string plan_log;
     double baud = 115200.0;
     bool json = false;
 };
@@ -158,6 +159,7 @@ void run_run(const RunOptions& o) {
         sim::dry_run(text, format == "ebb" ? sim::ProgramKind::ebb : sim::ProgramKind::gcode, m, dro, planned);
     const nlohmann::json rep = report_json(r, m.name);
     if (!o.log.empty()) write_output(o.log, r.log.to_csv());
+    if (!o.plan_log.empty()) write_output(o.plan_log, trajectory_to_csv(r.planned));
     if (!o.report.empty()) write_output(o.report, rep.dump(2) + "\n");
     if (!o.svg.empty()) {
         Preview p;
@@ -208,6 +210,7 @@ void setup_sim(CLI::App& root) {
     run->add_option("--log", ro->log, "Timing log CSV (t,x,y,z,pen,speed at 1 kHz)");
     run->add_option("--svg", ro->svg, "SVG: planned and executed paths and speed profiles");
     run->add_option("--report", ro->report, "JSON report: duration_s, planned_duration_s, speed_error, shape_error, path_deviation_mm, lines, …");
+    run->add_option("--plan-log", ro->plan_log, "Write the plan compared against (t,x,y,pen,vx,vy CSV at 1 kHz) here");
     run->add_option("--planned", ro->planned, "Planned trajectory CSV (from `ductus sample --machine`) to compare against; default: recomputed from the program");
     run->add_option("--baud", ro->baud, "Serial line rate modelled between streamer and device (0 = instant)")->capture_default_str();
     run->add_flag("--json", ro->json, "Print the report on stdout");
