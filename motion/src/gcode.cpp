@@ -100,21 +100,12 @@ public:
             if (duration > 0.0) dwell(CommandKind::travel, duration);
             return;
         }
-        at = to;
         // G1 at the planned travel feed rather than G0: GRBL runs G0 at the axes' maximum rate,
         // which the timeline does not plan.
-        std::string s = "G1 X";
-        put(s, to.x, 3);
-        s += " Y";
-        put(s, to.y, 3);
-        s += " F";
-        put(s, feed, 2);
-        line(CommandKind::travel, std::move(s), duration, feed);
+        g1(CommandKind::travel, to, feed, duration);
     }
-    /// A G1 of no whole step: the firmware drops it, so it takes no time and its planned time
-    /// goes to the next dwell or run.
-    void dropped_move(Vec2 to, double seconds, double feed) {
-        double feed_mm_min = std::max(kMinFeed, round_to(feed * 60.0, 0.01));
+    /// "G1 X… Y… F…" (feed in mm/min) lasting `duration` on the program clock.
+    void g1(CommandKind kind, Vec2 to, double feed_mm_min, double duration) {
         at = to;
         std::string s = "G1 X";
         put(s, to.x, 3);
@@ -122,7 +113,12 @@ public:
         put(s, to.y, 3);
         s += " F";
         put(s, feed_mm_min, 2);
-        line(CommandKind::draw, std::move(s), 0.0, feed_mm_min);
+        line(kind, std::move(s), duration, feed_mm_min);
+    }
+    /// A G1 of no whole step: the firmware drops it, so it takes no time and its planned time
+    /// goes to the next dwell or run.
+    void dropped_move(Vec2 to, double seconds, double feed) {
+        g1(CommandKind::draw, to, std::max(kMinFeed, round_to(feed * 60.0, 0.01)), 0.0);
         dwell_carry_ += seconds;
     }
     /// Planned dwell time the G4s have not spent (±0.5 ms): the next motion takes it up.
@@ -141,14 +137,7 @@ public:
             feed_mm_min = kMinFeed;
             duration = (moved_mm >= 0.0 ? moved_mm : length) / (feed_mm_min / 60.0);
         }
-        at = to;
-        std::string s = "G1 X";
-        put(s, to.x, 3);
-        s += " Y";
-        put(s, to.y, 3);
-        s += " F";
-        put(s, feed_mm_min, 2);
-        line(CommandKind::draw, std::move(s), duration, feed_mm_min);
+        g1(CommandKind::draw, to, feed_mm_min, duration);
         if (seconds > duration) dwell(CommandKind::draw, seconds - duration);
     }
 
