@@ -106,11 +106,17 @@ double FirmwareBlock::distance_at(double t, double* speed) const {
 void plan_firmware_run(std::span<FirmwareBlock> run, const FirmwareLimits& lim) {
     const std::size_t n = run.size();
     if (n == 0) return;
-    std::vector<double> entry2(n + 1, 0.0);
-    for (FirmwareBlock& b : run) {
-        b.acceleration = limit_along(lim.acceleration, b.unit);
-        b.nominal_speed = std::min(b.feed, limit_along(lim.max_rate, b.unit));
-    }
+    thread_local std::vector<double> entry2;  // reused: the emitter plans thousands of runs
+    entry2.assign(n + 1, 0.0);
+    // What depends on the directions only is computed once per run (the feed matching re-plans it).
+    if (run.front().max_rate <= 0.0)
+        for (std::size_t k = 0; k < n; ++k) {
+            FirmwareBlock& b = run[k];
+            b.acceleration = limit_along(lim.acceleration, b.unit);
+            b.max_rate = limit_along(lim.max_rate, b.unit);
+            b.junction_speed_sqr = k > 0 ? junction_speed_sqr(run[k - 1].unit, b.unit, lim) : 0.0;
+        }
+    for (FirmwareBlock& b : run) b.nominal_speed = std::min(b.feed, b.max_rate);
     // Largest entry speed² allowed by the junction, both nominal speeds and the look-ahead (the
     // planner must be able to stop within the blocks it holds).
     const std::size_t blocks = std::max<std::size_t>(1, lim.lookahead_blocks);
@@ -118,7 +124,7 @@ void plan_firmware_run(std::span<FirmwareBlock> run, const FirmwareLimits& lim) 
     for (std::size_t j = 0; j < std::min(n, blocks); ++j) window += 2.0 * run[j].acceleration * run[j].length;
     for (std::size_t k = 0; k < n; ++k) {
         if (k > 0) {
-            const double vj2 = junction_speed_sqr(run[k - 1].unit, run[k].unit, lim);
+            const double vj2 = run[k].junction_speed_sqr;
             const double v_prev = run[k - 1].nominal_speed, v = run[k].nominal_speed;
             entry2[k] = std::min({vj2, v_prev * v_prev, v * v, window});
         }
@@ -140,15 +146,21 @@ void plan_firmware_run(std::span<FirmwareBlock> run, const FirmwareLimits& lim) 
 
 double match_firmware_feeds(std::span<FirmwareBlock> run, const FirmwareLimits& lim, double min_feed, double max_boost) {
     for (FirmwareBlock& b : run) b.feed = std::max(min_feed, std::min(b.length / b.target_s, limit_along(lim.max_rate, b.unit)));
-    // D ≈ L/F + (time lost accelerating): F ← F·D/T converges at the rate lost/T per round.
-    auto converge = [&](std::span<const double> aim) {
-        for (int round = 0; round < 40; ++round) {
+    // D = L/F + (time lost below F): each round solves for F with the loss of the last one. A
+    // few rounds get the feeds within a fraction of a percent; more do not improve the executed
+    // profile measurably (bench sim) but cost emitter speed.
+    auto converge = [&](std::span<const double> aim, int rounds) {
+        for (int round = 0; round < rounds; ++round) {
             plan_firmware_run(run, lim);
             double worst = 0.0;
             for (std::size_t k = 0; k < run.size(); ++k) {
                 FirmwareBlock& b = run[k];
-                const double cap = std::min(max_boost * b.length / aim[k], limit_along(lim.max_rate, b.unit));
-                const double feed = std::clamp(b.feed * b.duration / aim[k], min_feed, std::max(min_feed, cap));
+                const double cap = std::min(max_boost * b.length / aim[k], b.max_rate);
+                // D = L/F + lost, with `lost` (time spent below F) taken as fixed: F = L/(T − lost).
+                const double lost = b.duration - b.length / b.nominal_speed;
+                const double room = aim[k] - lost;
+                const double wanted = room > 0.1 * aim[k] ? b.length / room : b.feed * b.duration / aim[k];
+                const double feed = std::clamp(wanted, min_feed, std::max(min_feed, cap));
                 worst = std::max(worst, std::abs(feed - b.feed) / b.feed);
                 b.feed = feed;
             }
@@ -158,7 +170,7 @@ double match_firmware_feeds(std::span<FirmwareBlock> run, const FirmwareLimits& 
     };
     std::vector<double> aim(run.size());
     for (std::size_t k = 0; k < run.size(); ++k) aim[k] = run[k].target_s;
-    converge(aim);
+    converge(aim, 5);
     // Where the firmware cannot follow (a planned change of speed beyond its acceleration), the
     // blocks after it aim a share of the time behind earlier, so the error decays instead of
     // accumulating along the run. Blocks that were late stay as late.
@@ -176,7 +188,7 @@ double match_firmware_feeds(std::span<FirmwareBlock> run, const FirmwareLimits& 
             behind -= catch_up;
         }
     }
-    if (any_late) converge(aim);
+    if (any_late) converge(aim, 3);
     double late = 0.0;
     for (const FirmwareBlock& b : run) late += b.duration - b.target_s;
     return late;

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <pugixml.hpp>
 
+#include "ductus/firmware_link/framing.h"
 #include "ductus/motion/machine.hpp"
 #include "ductus/planner/plan_json.hpp"
 #include "ductus/planner/trajectory.hpp"
@@ -172,4 +173,49 @@ TEST_CASE("sample --fit none without a machine is the plan's own trajectory, --f
     CHECK(r.exit_code == 2);
     CHECK_THAT(r.err, Contains("--machine"));
     CHECK_FALSE(std::filesystem::exists(dir.file("c.csv")));
+}
+
+TEST_CASE("compile writes set-points as framed binary messages that decode to the CSV", "[cli][compile][frames]") {
+    TempDir dir;
+    REQUIRE(run_ductus("compile " + kLoops + " --machine scara -o " + dir.file("p.csv")).exit_code == 0);
+    REQUIRE(run_ductus("compile " + kLoops + " --machine scara -o " + dir.file("p.frames")).exit_code == 0);
+    REQUIRE(run_ductus("compile " + kLoops + " --machine scara --encoding frames -o " + dir.file("p.out")).exit_code == 0);
+    const std::string bytes = slurp(dir.file("p.frames"));
+    CHECK(bytes == slurp(dir.file("p.out")));
+    // Decode with the MCU side's parser: every frame valid, sequence numbers 0, 1, … mod 256.
+    std::vector<dl_setpoint> decoded;
+    dl_parser parser;
+    dl_parser_init(&parser);
+    for (const char c : bytes) {
+        const dl_parse_result r = dl_parser_feed(&parser, static_cast<std::uint8_t>(c));
+        REQUIRE(r != DL_PARSE_ERROR);
+        if (r != DL_PARSE_FRAME) continue;
+        REQUIRE(dl_parser_seq(&parser) == static_cast<std::uint8_t>(decoded.size()));
+        dl_setpoint sp{};
+        REQUIRE(dl_setpoint_decode(dl_parser_payload(&parser), dl_parser_payload_len(&parser), &sp) == 1);
+        decoded.push_back(sp);
+    }
+    std::istringstream csv(slurp(dir.file("p.csv")));
+    std::string line;
+    std::getline(csv, line);
+    CHECK(line == "t,q1,q2,pen");
+    std::size_t i = 0;
+    while (std::getline(csv, line)) {
+        REQUIRE(i < decoded.size());
+        double t = 0, q1 = 0, q2 = 0;
+        int pen = 0;
+        REQUIRE(std::sscanf(line.c_str(), "%lf,%lf,%lf,%d", &t, &q1, &q2, &pen) == 4);
+        CHECK(decoded[i].index == i);
+        CHECK(decoded[i].t_us == Approx(t * 1e6).margin(1.0));
+        CHECK(decoded[i].joints == 2);
+        CHECK(decoded[i].q[0] == Approx(q1 * 1e6).margin(1.0));
+        CHECK(decoded[i].q[1] == Approx(q2 * 1e6).margin(1.0));
+        CHECK(decoded[i].pen == pen);
+        ++i;
+    }
+    CHECK(i == decoded.size());
+    CHECK(i > 1000);
+    // Not for G-code machines.
+    CHECK(run_ductus("compile " + kLoops + " --machine grbl-servo --encoding frames -o " + dir.file("g.out")).exit_code == 2);
+    CHECK_FALSE(std::filesystem::exists(dir.file("g.out")));
 }

@@ -1,4 +1,5 @@
-// ductus compile IN --machine M [--format gcode|ebb|setpoints] -o OUT [--report R.json] [--svg P.svg]:
+// ductus compile IN --machine M [--format gcode|ebb|setpoints] -o OUT [--encoding csv|jsonl|frames]
+//                [--report R.json] [--svg P.svg]:
 // a drawing or trajectory → the program one machine executes, with exact planned timing.
 #include <iostream>
 #include <memory>
@@ -8,8 +9,10 @@
 #include "command.hpp"
 #include "ductus/motion/compile.hpp"
 #include "ductus/motion/machine.hpp"
+#include "ductus/planner/errors.hpp"
 #include "io.hpp"
 #include "motion_cli.hpp"
+#include "setpoint_frames.hpp"
 
 namespace ductus::cli {
 namespace {
@@ -21,6 +24,7 @@ struct CompileCliOptions {
     std::string output = "-";
     std::string report;
     std::string svg;
+    std::string encoding;  // set-points: csv | jsonl | frames (default: from the output's extension)
     double rate = 1000.0;
     LayoutFlags layout;
     bool json = false;
@@ -37,8 +41,13 @@ void run_compile(const CompileCliOptions& o) {
     std::string text;
     if (format == motion::OutputFormat::setpoints) {
         const std::string ext = extension_of(o.output);
-        text = (ext == "jsonl" || ext == "json") ? program.setpoints_jsonl() : program.text();
+        std::string encoding = o.encoding;
+        if (encoding.empty()) encoding = ext == "jsonl" || ext == "json" ? "jsonl" : ext == "frames" || ext == "bin" ? "frames" : "csv";
+        text = encoding == "jsonl"    ? program.setpoints_jsonl()
+               : encoding == "frames" ? encode_setpoint_frames(program_setpoints(program))
+                                      : program.text();
     } else {
+        if (!o.encoding.empty()) throw InputError("--encoding applies to --format setpoints only");
         text = program.text();
     }
     std::string svg;
@@ -57,8 +66,11 @@ void setup_compile(CLI::App& root) {
     cmd->add_option("--machine", opts->machine, "Machine preset name (see `ductus machines`) or JSON profile")->required();
     cmd->add_option("--format", opts->format, "gcode, ebb or setpoints (default: the machine's own dialect)")
         ->check(CLI::IsMember({"gcode", "ebb", "setpoints"}));
-    cmd->add_option("-o,--output", opts->output, "Program file ('-' for stdout); set-points: .csv, or .jsonl for JSON lines")
+    cmd->add_option("-o,--output", opts->output,
+                    "Program file ('-' for stdout); set-points: .csv, .jsonl for JSON lines, .frames for the framed binary protocol")
         ->capture_default_str();
+    cmd->add_option("--encoding", opts->encoding, "Set-points: csv, jsonl or frames (default: from the output's extension)")
+        ->check(CLI::IsMember({"csv", "jsonl", "frames"}));
     cmd->add_option("--report", opts->report, "Write the report (duration_s, time_scale, binding_limit, chord_error_mm, …) as JSON");
     cmd->add_option("--svg", opts->svg, "Write an SVG preview of the program");
     cmd->add_option("--rate", opts->rate, "Sampling rate of plans before compiling, Hz")->capture_default_str()->check(CLI::Range(10.0, 20000.0));

@@ -32,6 +32,8 @@ struct FirmwareBlock {
     // Filled in by plan_firmware_run:
     double duration = 0.0;
     double entry_speed = 0.0, exit_speed = 0.0, nominal_speed = 0.0, acceleration = 0.0;
+    double max_rate = 0.0;            ///< along the direction (0: not computed yet)
+    double junction_speed_sqr = 0.0;  ///< limit at the junction with the block before
     /// Distance from the block's start t seconds into it, and the speed then.
     [[nodiscard]] double distance_at(double t, double* speed = nullptr) const;
 };
