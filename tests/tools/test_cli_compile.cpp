@@ -219,3 +219,18 @@ TEST_CASE("compile writes set-points as framed binary messages that decode to th
     CHECK(run_ductus("compile " + kLoops + " --machine grbl-servo --encoding frames -o " + dir.file("g.out")).exit_code == 2);
     CHECK_FALSE(std::filesystem::exists(dir.file("g.out")));
 }
+
+TEST_CASE("plot estimates a G-code file's time as the compiler planned it, and the simulator agrees", "[cli][compile][plot]") {
+    TempDir dir;
+    const auto c = run_ductus("compile " + kLoops + " --machine grbl-servo -o " + dir.file("l.gcode") + " --json");
+    REQUIRE(c.exit_code == 0);
+    const double planned = nlohmann::json::parse(c.out)["duration_s"].get<double>();
+    const auto p = run_ductus("plot " + dir.file("l.gcode") + " --machine grbl-servo --port sim:grbl --json --no-progress", 120);
+    INFO(p.err);
+    REQUIRE(p.exit_code == 0);
+    const auto j = nlohmann::json::parse(p.out);
+    // The file carries no times: plot re-derives them with the firmware model of the feeds.
+    CHECK(j["estimated_s"].get<double>() == Approx(planned).epsilon(0.002));
+    // Executed on the simulated GRBL in virtual time, connection and settings check included.
+    CHECK(j["duration_s"].get<double>() == Approx(planned).epsilon(0.02));
+}

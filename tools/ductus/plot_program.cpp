@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "ductus/firmware_link/gcode_state.hpp"
+#include "ductus/motion/firmware_model.hpp"
 #include "ductus/planner/errors.hpp"
 #include "io.hpp"
 #include "motion_cli.hpp"
@@ -14,22 +15,48 @@
 namespace ductus::cli {
 
 void estimate_gcode_times(PlotProgram& p, const motion::MachineProfile& m) {
+    // Runs of motion lines between synchronising ones (G4, M codes, S changes) are timed with the
+    // model of GRBL's planner the compiler picks feeds with.
+    const motion::FirmwareLimits limits = motion::firmware_limits(m);
     link::GcodeState st;
+    st.z = m.pen.kind == motion::PenKind::z_axis ? m.pen.up : 0.0;
     double t = 0;
-    const double rapid = std::min(m.actuators[0].velocity, m.actuators[1].velocity);  // mm/s
-    p.planned_end_s.clear();
-    for (const auto& l : p.lines) {
+    p.planned_end_s.assign(p.lines.size(), 0.0);
+    std::vector<motion::FirmwareBlock> run;
+    std::vector<std::size_t> run_lines;  // line index of each block
+    std::size_t next_unset = 0;          // lines up to here have their end time
+    auto flush = [&](std::size_t upto) {
+        motion::plan_firmware_run(run, limits);
+        for (std::size_t k = 0; k < run.size(); ++k) {
+            while (next_unset < run_lines[k]) p.planned_end_s[next_unset++] = t;
+            t += run[k].duration;
+            p.planned_end_s[next_unset++] = t;
+        }
+        while (next_unset < upto) p.planned_end_s[next_unset++] = t;
+        run.clear();
+        run_lines.clear();
+    };
+    for (std::size_t i = 0; i < p.lines.size(); ++i) {
+        const std::string& l = p.lines[i];
+        const std::string c = link::grbl_canonical_length_text(l);
         link::GcodeState next = st;
         link::apply_gcode_line(next, l);
-        const std::string c = link::grbl_canonical_length_text(l);
-        const double d = std::hypot(next.x - st.x, next.y - st.y, next.z - st.z);
-        const bool g0 = c.starts_with("G0") && !c.starts_with("G01") && (c.size() < 3 || !std::isdigit(static_cast<unsigned char>(c[2])));
-        if (d > 0) t += g0 || next.feed <= 0 ? d / rapid : d / (next.feed / 60.0);
-        const auto g4 = c.find("G4P");
-        if (g4 != std::string::npos) t += std::atof(c.c_str() + g4 + 3);
-        p.planned_end_s.push_back(t);
+        const bool sync = c.find("G4") != std::string::npos || c.find('M') != std::string::npos || c.find('S') != std::string::npos;
+        if (sync) flush(i);
+        motion::FirmwareBlock b = motion::firmware_block({st.x, st.y, st.z}, {next.x, next.y, next.z}, limits);
+        if (b.length > 0.0 && link::gcode_is_motion(l)) {
+            const bool g0 = c.starts_with("G0") && !c.starts_with("G01") && (c.size() < 3 || !std::isdigit(static_cast<unsigned char>(c[2])));
+            b.feed = g0 || next.feed <= 0 ? 1e300 : next.feed / 60.0;
+            run.push_back(b);
+            run_lines.push_back(i);
+        }
+        if (const auto g4 = c.find("G4P"); g4 != std::string::npos) {
+            flush(i);
+            t += std::atof(c.c_str() + g4 + 3);
+        }
         st = next;
     }
+    flush(p.lines.size());
     p.estimated_s = t;
 }
 
