@@ -28,12 +28,19 @@ double plan_diagonal(const Plan& plan) {
 
 std::array<double, 5> raw_input(const DppStep& s) { return {s.dv.x, s.dv.y, s.pen_up ? 1.0 : 0.0, s.prev_dt, s.prev_theta}; }
 
+// An unknown previous Δt or θ (NaN: the sequence start, or a gesture's unused first Δt) enters as
+// 0, the training mean.
 void normalise_input(const std::array<double, 5>& raw, const Normalisation& n, float* out) {
     for (int c = 0; c < 5; ++c) {
         const auto k = static_cast<std::size_t>(c);
-        out[k] = c == 2 ? static_cast<float>(raw[k]) : static_cast<float>((raw[k] - n.mean[k]) / n.scale[k]);
+        if (c == 2)
+            out[k] = static_cast<float>(raw[k]);
+        else
+            out[k] = std::isnan(raw[k]) ? 0.0f : static_cast<float>((raw[k] - n.mean[k]) / n.scale[k]);
     }
 }
+
+constexpr double kUnknown = std::numeric_limits<double>::quiet_NaN();
 
 constexpr double kThetaLimit = 0.95 * std::numbers::pi;
 
@@ -42,7 +49,7 @@ constexpr double kThetaLimit = 0.95 * std::numbers::pi;
 std::vector<DppStep> dpp_steps(const Plan& plan) {
     const double unit = plan_diagonal(plan);
     std::vector<DppStep> out;
-    double prev_dt = 0.0, prev_theta = 0.0;
+    double prev_dt = kUnknown, prev_theta = kUnknown;
     for (const Gesture& g : plan.gestures) {
         for (std::size_t i = 0; i < g.strokes.size(); ++i) {
             DppStep s;
@@ -50,7 +57,7 @@ std::vector<DppStep> dpp_steps(const Plan& plan) {
             s.pen_up = i == 0;
             s.prev_dt = prev_dt;
             s.prev_theta = prev_theta;
-            s.dt = g.strokes[i].dt;
+            s.dt = i == 0 ? kUnknown : g.strokes[i].dt;  // Δt of a gesture's first stroke is unused (DESIGN §3)
             s.theta = g.strokes[i].theta;
             prev_dt = s.dt;
             prev_theta = s.theta;
@@ -62,28 +69,43 @@ std::vector<DppStep> dpp_steps(const Plan& plan) {
 
 Normalisation fit_normalisation(std::span<const std::vector<DppStep>> data) {
     Normalisation n;
-    std::array<double, 5> sum{}, sq{};
-    double count = 0;
+    // Columns 3 and 4 take the statistics of the targets (Δt, θ): the previous stroke's values are
+    // the same quantities one step later. Unknown (NaN) Δt values are skipped.
+    std::array<double, 5> sum{}, sq{}, count{};
     n.dt_min = n.theta_min = std::numeric_limits<double>::infinity();
     n.dt_max = n.theta_max = -std::numeric_limits<double>::infinity();
+    auto add = [&](std::size_t c, double v) {
+        if (std::isnan(v)) return;
+        sum[c] += v;
+        sq[c] += v * v;
+        ++count[c];
+    };
+    std::size_t steps = 0;
     for (const auto& seq : data)
         for (const DppStep& s : seq) {
-            const auto r = raw_input(s);
-            for (std::size_t c = 0; c < 5; ++c) {
-                sum[c] += r[c];
-                sq[c] += r[c] * r[c];
+            add(0, s.dv.x);
+            add(1, s.dv.y);
+            add(3, s.dt);
+            add(4, s.theta);
+            ++steps;
+            if (!std::isnan(s.dt)) {
+                n.dt_min = std::min(n.dt_min, s.dt);
+                n.dt_max = std::max(n.dt_max, s.dt);
             }
-            ++count;
-            n.dt_min = std::min(n.dt_min, s.dt);
-            n.dt_max = std::max(n.dt_max, s.dt);
             n.theta_min = std::min(n.theta_min, s.theta);
             n.theta_max = std::max(n.theta_max, s.theta);
         }
-    if (count == 0) throw InputError("no strokes to learn from");
+    if (steps == 0) throw InputError("no strokes to learn from");
+    if (count[3] == 0) {  // only single-stroke gestures: no Δt is ever used
+        n.dt_min = n.dt_max = 0.5;
+        count[3] = 1;
+        sum[3] = 0.5;
+        sq[3] = 0.25;
+    }
     for (std::size_t c = 0; c < 5; ++c) {
         if (c == 2) continue;
-        n.mean[c] = sum[c] / count;
-        const double var = std::max(0.0, sq[c] / count - n.mean[c] * n.mean[c]);
+        n.mean[c] = sum[c] / count[c];
+        const double var = std::max(0.0, sq[c] / count[c] - n.mean[c] * n.mean[c]);
         n.scale[c] = std::sqrt(var) > 1e-9 ? std::sqrt(var) : 1.0;
     }
     n.theta_min = std::max(n.theta_min, -kThetaLimit);
@@ -97,6 +119,7 @@ Sequence make_sequence(std::span<const DppStep> steps, const Normalisation& n) {
     s.targets.resize(steps.size() * 2);
     for (std::size_t i = 0; i < steps.size(); ++i) {
         normalise_input(raw_input(steps[i]), n, s.inputs.data() + 5 * i);
+        // NaN (unknown Δt) stays NaN: the loss then takes θ's marginal (mixture_nll).
         s.targets[2 * i] = static_cast<float>((steps[i].dt - n.mean[3]) / n.scale[3]);
         s.targets[2 * i + 1] = static_cast<float>((steps[i].theta - n.mean[4]) / n.scale[4]);
     }
@@ -177,7 +200,7 @@ Plan predict_dynamics(Model& model, const Plan& plan, const PredictOptions& o) {
     State<float> state = net.initial_state();
     std::vector<float> y(static_cast<std::size_t>(model.shape.outputs()));
     float x[5];
-    double prev_dt = 0.0, prev_theta = 0.0;
+    double prev_dt = kUnknown, prev_theta = kUnknown;
     if (o.prime != nullptr) {
         for (const DppStep& s : dpp_steps(*o.prime)) {
             normalise_input(raw_input(s), n, x);
@@ -205,9 +228,10 @@ Plan predict_dynamics(Model& model, const Plan& plan, const PredictOptions& o) {
             double th = z2 * n.scale[4] + n.mean[4];
             dt = std::isfinite(dt) ? std::clamp(dt, dt_lo, dt_hi) : 0.5 * (dt_lo + dt_hi);
             th = std::isfinite(th) ? std::clamp(th, th_lo, th_hi) : 0.0;
-            g.strokes[i].dt = dt;
+            // A gesture's first Δt is unused and was never learnt: keep the plan's own value.
+            if (i > 0) g.strokes[i].dt = dt;
             g.strokes[i].theta = th;
-            prev_dt = dt;
+            prev_dt = i > 0 ? dt : kUnknown;
             prev_theta = th;
         }
     }

@@ -145,9 +145,17 @@ S mixture_nll(const S* y, int K, S x1, S x2, S* grad) {
         const S ar = std::abs(r);
         return S(-2) * (ar + std::log1p(std::exp(S(-2) * ar)) - ln2);
     };
+    // x1 = NaN: x1 is unknown (the Δt of a gesture's first stroke, which the ΣΛ model never uses);
+    // the loss is then the marginal over x2, a univariate mixture of N(μ2, σ2).
+    const bool marginal = std::isnan(x1);
+    const S half_log2pi = S(0.5) * log2pi;
     for (int k = 0; k < K; ++k) {
-        const S n1 = (x1 - mu1[k]) * std::exp(-s1[k]);
         const S n2 = (x2 - mu2[k]) * std::exp(-s2[k]);
+        if (marginal) {
+            a[k] = (ph[k] - lse_pi) + (-half_log2pi - s2[k] - S(0.5) * n2 * n2);
+            continue;
+        }
+        const S n1 = (x1 - mu1[k]) * std::exp(-s1[k]);
         const S rho = std::tanh(rh[k]);
         const S lom = log_one_minus_rho2(rh[k]);
         const S C = std::exp(-lom);
@@ -159,7 +167,17 @@ S mixture_nll(const S* y, int K, S x1, S x2, S* grad) {
     S asum = 0;
     for (int k = 0; k < K; ++k) asum += std::exp(a[k] - amax);
     const S L = -(amax + std::log(asum));
-    if (grad != nullptr) {
+    if (grad != nullptr && marginal) {
+        for (int k = 0; k < K; ++k) {
+            const S sig2 = std::exp(s2[k]);
+            const S n2 = (x2 - mu2[k]) / sig2;
+            const S gamma = std::exp(a[k] + L);
+            grad[k] = grad[2 * K + k] = grad[4 * K + k] = S(0);
+            grad[K + k] = -gamma * n2 / sig2;
+            grad[3 * K + k] = -gamma * (n2 * n2 - S(1));
+            grad[5 * K + k] = std::exp(ph[k] - lse_pi) - gamma;
+        }
+    } else if (grad != nullptr) {
         for (int k = 0; k < K; ++k) {
             const S sig1 = std::exp(s1[k]);
             const S sig2 = std::exp(s2[k]);

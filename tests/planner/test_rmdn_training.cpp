@@ -68,9 +68,10 @@ TEST_CASE("a DPP learns a known function of the target displacement", "[rmdn][tr
     CHECK(t.validation_sequences == 24);
     const double nll = dpp_nll(t.model, held_out);
     INFO("held-out NLL " << nll);
-    // A perfect predictor with this noise reaches ≈ −3.2 (normalised units); predicting only the
-    // marginal distribution gives ≈ +1.9. The bound asks for most of the structure.
-    CHECK(nll < -2.5);
+    // A perfect predictor with this noise reaches ≈ −3.2 (normalised units) on a stroke and ≈ −1.6
+    // on a gesture's first stroke, where only θ counts (its Δt is unused): ≈ −2.9 in all. Predicting
+    // only the marginal distribution gives ≈ +1.7. The bound asks for most of the structure.
+    CHECK(nll < -2.3);
     double err_dt = 0, err_theta = 0;
     int n = 0;
     for (const Plan& p : held_out) {

@@ -118,6 +118,7 @@ extern template class Network<double>;
 
 /// Negative log-likelihood of (x1, x2) under the mixture in `y` = [μ1 K | μ2 K | σ̂1 K | σ̂2 K | ρ̂ K | π̂ K],
 /// in the stable log-sum-exp form of DESIGN §5. When `grad` is non-null it receives ∂L/∂y (6K).
+/// x1 = NaN means x1 is unknown: L is then the NLL of x2 under the marginal mixture of N(μ2, σ2).
 template <class S>
 S mixture_nll(const S* y, int mixtures, S x1, S x2, S* grad);
 

@@ -20,6 +20,9 @@
 
 namespace ductus::rmdn {
 
+/// NaN marks an unknown value: Δt of a gesture's first stroke (the ΣΛ model never uses it, so it
+/// is not learnt: the loss takes θ's marginal there), and the previous Δt, θ at the start of a
+/// sequence or after a gesture's first stroke (they enter the network as 0, the training mean).
 struct DppStep {
     Vec2 dv;  ///< in bounding-box diagonals
     bool pen_up = false;
