@@ -7,8 +7,8 @@
 #include <sstream>
 #include <stdexcept>
 
-#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"  // GCC 12 false positive in AVX-512 headers via Eigen
-#include <Eigen/Core>
+#include <exception>
+#include <thread>
 
 #include "ductus/planner/rmdn_train.hpp"
 #include "rmdn_random.hpp"
@@ -25,9 +25,7 @@ void seeded_shuffle(std::vector<T>& v, std::mt19937_64& rng) {
     }
 }
 
-struct BatchBuffers {
-    std::vector<float> x, y, mask;
-};
+using BatchBuffers = StepScratch::Buffers;
 
 Batch<float> fill_batch(BatchBuffers& buf, const std::vector<Sequence>& seqs, std::span<const Window> windows, int steps,
                         int inputs, int target_width) {
@@ -52,6 +50,49 @@ Batch<float> fill_batch(BatchBuffers& buf, const std::vector<Sequence>& seqs, st
         }
     }
     return {steps, static_cast<int>(B), buf.x, buf.y, buf.mask};
+}
+
+int window_steps(std::span<const Window> windows) {
+    int steps = 0;
+    for (const Window& w : windows) steps = std::max(steps, w.length);
+    return steps;
+}
+
+double real_steps(std::span<const Window> windows) {
+    double n = 0;
+    for (const Window& w : windows) n += w.length;
+    return n;
+}
+
+// Runs job(task, worker) for task = 0 … tasks−1 on `workers` threads (worker 0 is the caller);
+// task t runs on worker t mod workers. The first exception is rethrown after all have joined.
+template <class F>
+void run_parallel(std::size_t tasks, std::size_t workers, F&& job) {
+    workers = std::max<std::size_t>(1, std::min(workers, tasks));
+    std::vector<std::exception_ptr> errors(workers);
+    auto body = [&](std::size_t w) {
+        try {
+            for (std::size_t t = w; t < tasks; t += workers) job(t, w);
+        } catch (...) {
+            errors[w] = std::current_exception();
+        }
+    };
+    std::vector<std::thread> pool;
+    for (std::size_t w = 1; w < workers; ++w) pool.emplace_back(body, w);
+    body(0);
+    for (std::thread& t : pool) t.join();
+    for (const auto& e : errors)
+        if (e) std::rethrow_exception(e);
+}
+
+// Network copies for workers 1 … workers−1 holding the parameters of `net`.
+void sync_replicas(std::vector<Network<float>>& replicas, const Network<float>& net, std::size_t workers) {
+    const std::size_t need = workers > 0 ? workers - 1 : 0;
+    while (replicas.size() > need) replicas.pop_back();
+    for (auto& r : replicas)
+        if (!(r.shape() == net.shape())) r = net;
+    while (replicas.size() < need) replicas.push_back(net);
+    for (auto& r : replicas) std::copy(net.params().begin(), net.params().end(), r.params().begin());
 }
 
 }  // namespace
@@ -109,39 +150,74 @@ std::vector<Window> make_windows(const std::vector<Sequence>& sequences, int len
     return out;
 }
 
-double evaluate_nll(Network<float>& net, const std::vector<Sequence>& sequences) {
+double evaluate_nll(Network<float>& net, const std::vector<Sequence>& sequences, int threads) {
     std::vector<Window> windows;
     for (std::size_t s = 0; s < sequences.size(); ++s)
         if (sequences[s].steps() > 0) windows.push_back({s, 0, sequences[s].steps()});
     if (windows.empty()) throw std::invalid_argument("evaluate_nll: no steps");
-    BatchBuffers buf;
-    double total = 0.0;
-    double count = 0.0;
     constexpr std::size_t chunk = 64;
-    for (std::size_t i = 0; i < windows.size(); i += chunk) {
-        const std::span<const Window> w(windows.data() + i, std::min(chunk, windows.size() - i));
-        int steps = 0;
-        double n = 0;
-        for (const Window& x : w) {
-            steps = std::max(steps, x.length);
-            n += x.length;
-        }
-        const Batch<float> b = fill_batch(buf, sequences, w, steps, net.shape().inputs, net.shape().targets());
-        total += static_cast<double>(net.loss(b)) * n;
-        count += n;
-    }
-    return total / count;
+    const std::size_t chunks = (windows.size() + chunk - 1) / chunk;
+    const std::size_t workers = std::min<std::size_t>(static_cast<std::size_t>(std::max(1, threads)), chunks);
+    std::vector<Network<float>> replicas;
+    sync_replicas(replicas, net, workers);
+    std::vector<BatchBuffers> buffers(workers);
+    std::vector<double> totals(chunks);
+    run_parallel(chunks, workers, [&](std::size_t c, std::size_t w) {
+        const std::span<const Window> part(windows.data() + c * chunk, std::min(chunk, windows.size() - c * chunk));
+        Network<float>& n = w == 0 ? net : replicas[w - 1];
+        const Batch<float> b = fill_batch(buffers[w], sequences, part, window_steps(part), n.shape().inputs, n.shape().targets());
+        totals[c] = static_cast<double>(n.loss(b)) * real_steps(part);
+    });
+    double total = 0.0;
+    for (double t : totals) total += t;
+    return total / real_steps(windows);
 }
 
 double train_step(Network<float>& net, Adam& adam, const std::vector<Sequence>& sequences, std::span<const Window> windows,
-                  int steps, const TrainConfig& config, std::uint64_t dropout_seed, std::vector<float>& grad) {
-    thread_local BatchBuffers buf;
-    grad.resize(net.params().size());
-    const Batch<float> b = fill_batch(buf, sequences, windows, steps, net.shape().inputs, net.shape().targets());
-    const float loss = net.loss(b, grad, {}, static_cast<float>(config.keep), dropout_seed);
+                  const TrainConfig& config, std::uint64_t dropout_seed, StepScratch& scratch) {
+    if (windows.empty()) throw std::invalid_argument("train_step: no windows");
+    const std::size_t P = net.params().size();
+    const auto S = static_cast<std::size_t>(kShardWindows);
+    const std::size_t shards = (windows.size() + S - 1) / S;
+    const std::size_t workers = std::min<std::size_t>(static_cast<std::size_t>(std::max(1, config.threads)), shards);
+    sync_replicas(scratch.replicas, net, workers);
+    scratch.shard_grads.resize(shards);
+    auto& buffers = scratch.buffers;
+    if (buffers.size() < workers) buffers.resize(workers);
+    std::vector<double> losses(shards), counts(shards);
+    run_parallel(shards, workers, [&](std::size_t s, std::size_t w) {
+        const std::span<const Window> part = windows.subspan(s * S, std::min(S, windows.size() - s * S));
+        Network<float>& n = w == 0 ? net : scratch.replicas[w - 1];
+        auto& g = scratch.shard_grads[s];
+        g.resize(P);
+        const Batch<float> b = fill_batch(buffers[w], sequences, part, window_steps(part), n.shape().inputs, n.shape().targets());
+        // Each shard draws its own dropout masks from a seed fixed by the batch seed and the shard.
+        const std::uint64_t seed = dropout_seed + 0x9e3779b97f4a7c15ULL * s;
+        losses[s] = static_cast<double>(n.loss(b, g, {}, static_cast<float>(config.keep), seed));
+        counts[s] = real_steps(part);
+    });
+    double total = 0.0, count = 0.0;
+    for (std::size_t s = 0; s < shards; ++s) {
+        total += losses[s] * counts[s];
+        count += counts[s];
+    }
+    const double loss = total / count;
     if (!std::isfinite(loss)) throw std::runtime_error("training diverged: the loss is not finite");
-    clip_global_norm(grad, config.clip_norm);
-    adam.step(net.params(), grad, config.learning_rate);
+    // The batch gradient is the real-step-weighted mean of the shard gradients, summed in order.
+    scratch.grad.resize(P);
+    if (shards == 1) {
+        std::copy(scratch.shard_grads[0].begin(), scratch.shard_grads[0].end(), scratch.grad.begin());
+    } else {
+        std::vector<float> weight(shards);
+        for (std::size_t s = 0; s < shards; ++s) weight[s] = static_cast<float>(counts[s] / count);
+        for (std::size_t i = 0; i < P; ++i) {
+            float sum = 0.0f;
+            for (std::size_t s = 0; s < shards; ++s) sum += weight[s] * scratch.shard_grads[s][i];
+            scratch.grad[i] = sum;
+        }
+    }
+    clip_global_norm(scratch.grad, config.clip_norm);
+    adam.step(net.params(), scratch.grad, config.learning_rate);
     return loss;
 }
 
@@ -168,8 +244,7 @@ void Trainer::restore(TrainerState state) {
 }
 
 bool Trainer::run(const std::function<void(const EpochReport&)>& progress, const std::atomic<bool>* stop) {
-    Eigen::setNbThreads(std::max(1, config_.threads));
-    std::vector<float> grad(net_.params().size());
+    StepScratch scratch;
     const int L = config_.seq_length;
     double last_validation = std::numeric_limits<double>::quiet_NaN();  // shown while an epoch runs
     while (state_.epoch < config_.epochs && (state_.bad_epochs < config_.patience || state_.epoch == 0)) {
@@ -193,13 +268,8 @@ bool Trainer::run(const std::function<void(const EpochReport&)>& progress, const
                 return false;
             }
             const std::span<const Window> w(windows.data() + i, std::min(B, windows.size() - i));
-            int steps = 0;
-            double n = 0;
-            for (const Window& x : w) {
-                steps = std::max(steps, x.length);
-                n += x.length;
-            }
-            total += train_step(net_, state_.adam, train_, w, steps, config_, rng(), grad) * n;
+            const double n = real_steps(w);
+            total += train_step(net_, state_.adam, train_, w, config_, rng(), scratch) * n;
             count += n;
             if (progress) {
                 EpochReport r;
@@ -215,7 +285,7 @@ bool Trainer::run(const std::function<void(const EpochReport&)>& progress, const
         r.epoch = ++state_.epoch;
         r.epochs = config_.epochs;
         r.train_loss = total / count;
-        r.validation_loss = validation_.empty() ? r.train_loss : evaluate_nll(net_, validation_);
+        r.validation_loss = validation_.empty() ? r.train_loss : evaluate_nll(net_, validation_, config_.threads);
         r.fraction = 1.0;
         last_validation = r.validation_loss;
         if (r.validation_loss < state_.best_validation) {

@@ -124,6 +124,29 @@ TEST_CASE("mixture NLL gradient matches central differences, including extreme c
         }
         CHECK(norm_relative_error(g, num) <= 1e-5);
     }
+    // x1 unknown (NaN): the marginal over x2, with zero gradient for every x1 and ρ term.
+    for (int trial = 0; trial < 10; ++trial) {
+        std::vector<double> y(6 * K);
+        for (double& v : y) v = n(rng);
+        const double x1 = std::nan(""), x2 = n(rng);
+        std::vector<double> g(6 * K);
+        const double L = mixture_nll(y.data(), K, x1, x2, g.data());
+        REQUIRE(std::isfinite(L));
+        std::vector<double> num(6 * K);
+        for (int i = 0; i < 6 * K; ++i) {
+            const double s = y[i];
+            y[i] = s + 1e-6;
+            const double lp = mixture_nll<double>(y.data(), K, x1, x2, nullptr);
+            y[i] = s - 1e-6;
+            const double lm = mixture_nll<double>(y.data(), K, x1, x2, nullptr);
+            y[i] = s;
+            num[i] = (lp - lm) / 2e-6;
+        }
+        CHECK(norm_relative_error(g, num) <= 1e-5);
+        for (int k = 0; k < K; ++k) CHECK((g[k] == 0.0 && g[2 * K + k] == 0.0 && g[4 * K + k] == 0.0));
+    }
+    std::vector<double> y0{0, 0, 0, 0, 0, 0};
+    CHECK(mixture_nll<double>(y0.data(), 1, std::nan(""), 2.0, nullptr) == Approx(0.5 * std::log(2 * M_PI) + 2.0).epsilon(1e-12));
     // A single standard normal component: L = log 2π + (x1² + x2²)/2.
     std::vector<double> y1{0, 0, 0, 0, 0, 0};
     CHECK(mixture_nll<double>(y1.data(), 1, 1.0, 2.0, nullptr) == Approx(std::log(2 * M_PI) + 2.5).epsilon(1e-12));

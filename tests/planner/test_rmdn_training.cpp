@@ -100,6 +100,21 @@ TEST_CASE("training and sampling are deterministic per seed", "[rmdn][train][det
     DppTraining b = train_dpp(plans, kSmall, c);
     REQUIRE(a.model.net.params().size() == b.model.net.params().size());
     CHECK(std::memcmp(a.model.net.params().data(), b.model.net.params().data(), a.model.net.params().size() * sizeof(float)) == 0);
+    // Data-parallel training (two and three threads over fixed shards) gives the same model bit for
+    // bit; batch 40 makes three shards, the last one short.
+    {
+        TrainConfig p = c;
+        p.batch = 40;
+        DppTraining one = train_dpp(plans, kSmall, p);
+        p.threads = 2;
+        DppTraining two = train_dpp(plans, kSmall, p);
+        p.threads = 3;
+        DppTraining three = train_dpp(plans, kSmall, p);
+        const std::size_t bytes = one.model.net.params().size() * sizeof(float);
+        CHECK(std::memcmp(one.model.net.params().data(), two.model.net.params().data(), bytes) == 0);
+        CHECK(std::memcmp(one.model.net.params().data(), three.model.net.params().data(), bytes) == 0);
+        CHECK(one.model.training["best_validation_nll"] == three.model.training["best_validation_nll"]);
+    }
     c.seed = 5;
     DppTraining other = train_dpp(plans, kSmall, c);
     CHECK(std::memcmp(a.model.net.params().data(), other.model.net.params().data(), a.model.net.params().size() * sizeof(float)) != 0);

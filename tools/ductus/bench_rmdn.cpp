@@ -67,9 +67,9 @@ double train_step_ms(rmdn::Shape shape, int rounds, int threads) {
     rmdn::Adam adam;
     rmdn::TrainConfig config;
     config.threads = threads;
-    std::vector<float> grad;
+    rmdn::StepScratch scratch;
     std::uint64_t seed = 0;
-    return median_ms(rounds, [&] { rmdn::train_step(net, adam, seqs, windows, L, config, ++seed, grad); });
+    return median_ms(rounds, [&] { rmdn::train_step(net, adam, seqs, windows, config, ++seed, scratch); });
 }
 
 double sample_ms(rmdn::Shape shape, int rounds) {

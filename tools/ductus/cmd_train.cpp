@@ -147,7 +147,7 @@ void setup_train(CLI::App& root) {
         ->check(CLI::Range(0.0, 0.9));
     cmd->add_option("--patience", c.patience, "Epochs without validation improvement before stopping")->capture_default_str()
         ->check(CLI::Range(1, 1000000));
-    cmd->add_option("--threads", c.threads, "Threads for the matrix products (effective when built with OpenMP)")->capture_default_str()
+    cmd->add_option("--threads", c.threads, "Worker threads: each batch is cut into shards of 16 windows trained in parallel (same model for any N)")->capture_default_str()
         ->check(CLI::Range(1, 256));
     cmd->add_option("--seed", c.seed, "Seed for initialisation, augmentation, shuffling and dropout")->capture_default_str();
     cmd->add_option("--resume", opts->resume, "Continue from a checkpoint written on Ctrl-C (same examples and options)");

@@ -32,7 +32,7 @@ struct TrainConfig {
     double validation_fraction = 0.1;  ///< share of sequences held out
     int patience = 8;                  ///< epochs without validation improvement before stopping
     std::uint64_t seed = 1;
-    int threads = 1;
+    int threads = 1;  ///< data-parallel workers (train_step); the result does not depend on it
 };
 
 /// Adam with β1 = 0.9, β2 = 0.999, ε = 1e-8.
@@ -54,13 +54,34 @@ struct Window {
 /// Windows of length L with stride L/2 covering every step; a sequence shorter than L is one window.
 std::vector<Window> make_windows(const std::vector<Sequence>& sequences, int length);
 
-/// Mean per-step NLL of whole sequences (state reset per sequence, no dropout).
-double evaluate_nll(Network<float>& net, const std::vector<Sequence>& sequences);
+/// Mean per-step NLL of whole sequences (state reset per sequence, no dropout), in chunks of 64
+/// sequences spread over `threads` workers; chunk results are summed in order, so the value does
+/// not depend on `threads`.
+double evaluate_nll(Network<float>& net, const std::vector<Sequence>& sequences, int threads = 1);
 
-/// One training step on `windows` (≤ batch): forward, backward, clip, Adam. Returns the batch loss.
-/// `grad` is scratch of the parameter count.
+/// Windows per shard of a training batch. A batch is cut into shards of this many windows whatever
+/// the thread count, each shard's loss and gradient are computed on its own (on any thread), and
+/// the gradients are combined in shard order: the same seed gives the same model with any number
+/// of threads. Threads beyond the shard count (batch 32: 2 shards) stay idle.
+inline constexpr int kShardWindows = 16;
+
+/// What train_step keeps between calls: the combined gradient, one gradient per shard, and one
+/// network replica per extra thread (its own workspace; the parameters are copied in every step).
+struct StepScratch {
+    struct Buffers {
+        std::vector<float> x, y, mask;
+    };
+    std::vector<float> grad;
+    std::vector<Buffers> buffers;  ///< one batch per worker
+    std::vector<std::vector<float, AlignedAllocator<float>>> shard_grads;
+    std::vector<Network<float>> replicas;
+};
+
+/// One training step on `windows` (≤ batch): forward and backward per shard on up to
+/// config.threads threads, the shard gradients weighted by their real steps, clip, Adam. Returns
+/// the batch loss (mean over real steps).
 double train_step(Network<float>& net, Adam& adam, const std::vector<Sequence>& sequences, std::span<const Window> windows,
-                  int steps, const TrainConfig& config, std::uint64_t dropout_seed, std::vector<float>& grad);
+                  const TrainConfig& config, std::uint64_t dropout_seed, StepScratch& scratch);
 
 struct EpochReport {
     int epoch = 0;  ///< 1-based, counting resumed epochs
