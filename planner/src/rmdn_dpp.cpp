@@ -9,22 +9,12 @@
 #include <stdexcept>
 
 #include "ductus/planner/errors.hpp"
-#include "ductus/planner/rmdn_sample.hpp"
+#include "rmdn_common.hpp"
 
 namespace ductus::rmdn {
 namespace {
 
-double plan_diagonal(const Plan& plan) {
-    Vec2 lo{std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
-    Vec2 hi = -lo;
-    for (const Gesture& g : plan.gestures)
-        for (const Vec2& v : g.targets) {
-            lo = {std::min(lo.x, v.x), std::min(lo.y, v.y)};
-            hi = {std::max(hi.x, v.x), std::max(hi.y, v.y)};
-        }
-    const double d = norm(hi - lo);
-    return d > 0.0 && std::isfinite(d) ? d : 1.0;
-}
+double plan_diagonal(const Plan& plan) { return detail::plan_box(plan).diagonal(); }
 
 std::array<double, 5> raw_input(const DppStep& s) { return {s.dv.x, s.dv.y, s.pen_up ? 1.0 : 0.0, s.prev_dt, s.prev_theta}; }
 
@@ -42,6 +32,16 @@ void normalise_input(const std::array<double, 5>& raw, const Normalisation& n, f
 
 constexpr double kUnknown = std::numeric_limits<double>::quiet_NaN();
 
+// Stroke i of gesture g as a DPP step, after a stroke with (prev_dt, prev_theta); dt, θ not set.
+DppStep step_input(const Gesture& g, std::size_t i, double unit, double prev_dt, double prev_theta) {
+    DppStep s;
+    s.dv = (g.targets[i + 1] - g.targets[i]) / unit;
+    s.pen_up = i == 0;
+    s.prev_dt = prev_dt;
+    s.prev_theta = prev_theta;
+    return s;
+}
+
 constexpr double kThetaLimit = 0.95 * std::numbers::pi;
 
 }  // namespace
@@ -52,11 +52,7 @@ std::vector<DppStep> dpp_steps(const Plan& plan) {
     double prev_dt = kUnknown, prev_theta = kUnknown;
     for (const Gesture& g : plan.gestures) {
         for (std::size_t i = 0; i < g.strokes.size(); ++i) {
-            DppStep s;
-            s.dv = (g.targets[i + 1] - g.targets[i]) / unit;
-            s.pen_up = i == 0;
-            s.prev_dt = prev_dt;
-            s.prev_theta = prev_theta;
+            DppStep s = step_input(g, i, unit, prev_dt, prev_theta);
             s.dt = i == 0 ? kUnknown : g.strokes[i].dt;  // Δt of a gesture's first stroke is unused (DESIGN §3)
             s.theta = g.strokes[i].theta;
             prev_dt = s.dt;
@@ -135,9 +131,7 @@ std::string data_digest(std::span<const std::vector<DppStep>> data) {
         }
         h = fnv1a64("|", h);
     }
-    char b[40];
-    std::snprintf(b, sizeof b, "fnv1a64:%016llx", static_cast<unsigned long long>(h));
-    return b;
+    return detail::digest_text(h);
 }
 
 DppTraining train_dpp(std::span<const Plan> plans, const Shape& shape_in, const TrainConfig& config,
@@ -148,39 +142,16 @@ DppTraining train_dpp(std::span<const Plan> plans, const Shape& shape_in, const 
         if (!steps.empty()) data.push_back(std::move(steps));
     }
     if (data.empty()) throw InputError("no strokes to learn from");
-    DppTraining out;
-    Model& m = out.model;
-    if (resume != nullptr) {
-        if (!resume->checkpoint) throw InputError("the model given to resume is not a checkpoint");
-        m.shape = resume->shape;
-        m.norm = resume->norm;
-        m.net = resume->net;
-    } else {
-        m.shape = shape_in;
-        m.shape.inputs = 5;
-        m.norm = fit_normalisation(data);
-        m.net = Network<float>(m.shape);
-        m.net.initialise(config.seed);
-    }
-    m.data_digest = data_digest(data);
-    if (resume != nullptr && resume->data_digest != m.data_digest)
-        throw InputError("the checkpoint was trained on different data (digest " + resume->data_digest + ", these examples give " +
-                         m.data_digest + ")");
-    std::vector<Sequence> seqs;
-    for (const auto& d : data) seqs.push_back(make_sequence(d, m.norm));
-    Trainer trainer(m.net, std::move(seqs), config);
-    if (resume != nullptr) trainer.restore(*resume->checkpoint);
-    out.training_sequences = trainer.training_sequences();
-    out.validation_sequences = trainer.validation_sequences();
-    out.finished = trainer.run(progress, stop);
-    m.training = {{"seq_length", config.seq_length}, {"batch", config.batch}, {"epochs", config.epochs},
-                  {"epochs_run", trainer.state().epoch}, {"learning_rate", config.learning_rate},
-                  {"clip_norm", config.clip_norm}, {"keep", config.keep}, {"validation_fraction", config.validation_fraction},
-                  {"patience", config.patience}, {"seed", config.seed}, {"sequences", data.size()},
-                  {"training_sequences", out.training_sequences}, {"validation_sequences", out.validation_sequences},
-                  {"best_validation_nll", std::isfinite(trainer.best_validation()) ? nlohmann::json(trainer.best_validation()) : nlohmann::json()}};
-    if (!out.finished) m.checkpoint = trainer.state();
-    return out;
+    Shape shape = shape_in;
+    shape.inputs = 5;
+    shape.pen_head = false;
+    const auto make = [&](const Normalisation& n) {
+        std::vector<Sequence> seqs;
+        for (const auto& d : data) seqs.push_back(make_sequence(d, n));
+        return seqs;
+    };
+    return detail::train_model("dpp", shape, resume != nullptr ? resume->norm : fit_normalisation(data), data_digest(data), make, data.size(),
+                               config, progress, stop, resume);
 }
 
 double dpp_nll(Model& model, std::span<const Plan> plans) {
@@ -193,41 +164,28 @@ double dpp_nll(Model& model, std::span<const Plan> plans) {
 }
 
 Plan predict_dynamics(Model& model, const Plan& plan, const PredictOptions& o) {
-    if (model.kind != "dpp") throw InputError("the model is a '" + model.kind + "' model, not a DPP");
+    detail::Runner run(model, "dpp", "DPP", o.seed, o.bias);
     const Normalisation& n = model.norm;
-    const int K = model.shape.mixtures;
-    Network<float>& net = model.net;
-    State<float> state = net.initial_state();
-    std::vector<float> y(static_cast<std::size_t>(model.shape.outputs()));
     float x[5];
     double prev_dt = kUnknown, prev_theta = kUnknown;
     if (o.prime != nullptr) {
         for (const DppStep& s : dpp_steps(*o.prime)) {
             normalise_input(raw_input(s), n, x);
-            net.step(state, x, y);
+            run.step(x);
             prev_dt = s.dt;
             prev_theta = s.theta;
         }
     }
-    MixtureSampler sampler(o.seed, o.bias);
-    const double dt_lo = n.dt_min, dt_hi = n.dt_max;
     const double th_lo = std::max(n.theta_min, -kThetaLimit), th_hi = std::min(n.theta_max, kThetaLimit);
     Plan out = plan;
     const double unit = plan_diagonal(plan);
     for (Gesture& g : out.gestures) {
         for (std::size_t i = 0; i < g.strokes.size(); ++i) {
-            DppStep s;
-            s.dv = (g.targets[i + 1] - g.targets[i]) / unit;
-            s.pen_up = i == 0;
-            s.prev_dt = prev_dt;
-            s.prev_theta = prev_theta;
-            normalise_input(raw_input(s), n, x);
-            net.step(state, x, y);
-            const auto [z1, z2] = o.most_likely ? MixtureSampler::most_likely(y, K) : sampler.sample(y, K);
-            double dt = z1 * n.scale[3] + n.mean[3];
-            double th = z2 * n.scale[4] + n.mean[4];
-            dt = std::isfinite(dt) ? std::clamp(dt, dt_lo, dt_hi) : 0.5 * (dt_lo + dt_hi);
-            th = std::isfinite(th) ? std::clamp(th, th_lo, th_hi) : 0.0;
+            normalise_input(raw_input(step_input(g, i, unit, prev_dt, prev_theta)), n, x);
+            run.step(x);
+            const auto [z1, z2] = run.draw(o.most_likely);
+            const double dt = detail::denormalise(z1, n, 3, n.dt_min, n.dt_max, 0.5 * (n.dt_min + n.dt_max));
+            const double th = detail::denormalise(z2, n, 4, th_lo, th_hi, 0.0);
             // A gesture's first Δt is unused and was never learnt: keep the plan's own value.
             if (i > 0) g.strokes[i].dt = dt;
             g.strokes[i].theta = th;

@@ -8,31 +8,14 @@
 #include <random>
 
 #include "ductus/planner/errors.hpp"
-#include "ductus/planner/rmdn_sample.hpp"
+#include "rmdn_common.hpp"
 #include "rmdn_random.hpp"
 
 namespace ductus::rmdn {
 namespace {
 
-struct Box {
-    Vec2 lo{std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
-    Vec2 hi{-std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
-    void add(Vec2 v) {
-        lo = {std::min(lo.x, v.x), std::min(lo.y, v.y)};
-        hi = {std::max(hi.x, v.x), std::max(hi.y, v.y)};
-    }
-    [[nodiscard]] double diagonal() const {
-        const double d = norm(hi - lo);
-        return d > 0.0 && std::isfinite(d) ? d : 1.0;
-    }
-};
-
-Box plan_box(const Plan& plan) {
-    Box b;
-    for (const Gesture& g : plan.gestures)
-        for (const Vec2& v : g.targets) b.add(v);
-    return b;
-}
+using detail::Box;
+using detail::plan_box;
 
 void vtp_input(const VtpPoint& p, const Normalisation& n, float* out) {
     out[0] = static_cast<float>((p.dv.x - n.mean[0]) / n.scale[0]);
@@ -49,9 +32,7 @@ std::string vtp_digest(std::span<const std::vector<VtpPoint>> data) {
         }
         h = fnv1a64("|", h);
     }
-    char b[40];
-    std::snprintf(b, sizeof b, "fnv1a64:%016llx", static_cast<unsigned long long>(h));
-    return b;
+    return detail::digest_text(h);
 }
 
 constexpr double kMaxStep = 2.0;  // a sampled Δv is clamped to ±2 diagonals per axis
@@ -122,50 +103,69 @@ std::vector<Plan> augment_targets(const Plan& plan, std::size_t count, double of
     return out;
 }
 
-DppTraining train_vtp(std::span<const Plan> plans, const Shape& shape_in, const TrainConfig& config,
+std::vector<VtpPoint> chain_points(std::span<const Plan> plans, double gap) {
+    std::vector<VtpPoint> out;
+    double x0 = 0.0;  // left edge of the current plan, in the chain's running coordinates
+    Vec2 last{};
+    for (const Plan& p : plans) {
+        const std::vector<VtpPoint> pts = vtp_points(p);
+        if (pts.empty()) continue;
+        const Box box = plan_box(p);
+        const double unit = box.diagonal();
+        // Absolute positions of this plan's points with its box's lower-left corner at (x0, 0).
+        Vec2 pos = (p.gestures.front().targets.front() - box.lo) / unit + Vec2{x0, 0.0};
+        for (std::size_t j = 0; j < pts.size(); ++j) {
+            if (j > 0) pos = pos + pts[j].dv;
+            out.push_back({out.empty() ? Vec2{} : pos - last, pts[j].pen_up});
+            last = pos;
+        }
+        x0 += (box.hi.x - box.lo.x) / unit + gap;
+    }
+    return out;
+}
+
+std::vector<std::vector<VtpPoint>> make_chains(std::span<const std::vector<Plan>> groups, std::size_t length, std::uint64_t seed) {
+    if (length < 1) throw InputError("chains need at least one example each");
+    std::mt19937_64 rng(seed);
+    std::vector<std::vector<VtpPoint>> out;
+    for (const auto& group : groups) {
+        std::vector<std::size_t> order(group.size());
+        for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+        for (std::size_t i = order.size(); i > 1; --i)  // Fisher–Yates with our own index draw
+            std::swap(order[i - 1], order[std::min(static_cast<std::size_t>(uniform01(rng) * static_cast<double>(i)), i - 1)]);
+        for (std::size_t i = 0; i < order.size(); i += length) {
+            std::vector<Plan> chain;
+            for (std::size_t k = i; k < std::min(order.size(), i + length); ++k) chain.push_back(group[order[k]]);
+            auto pts = chain_points(chain);
+            if (pts.size() >= 2) out.push_back(std::move(pts));
+        }
+    }
+    return out;
+}
+
+DppTraining train_vtp_points(std::span<const std::vector<VtpPoint>> sequences, const Shape& shape_in, const TrainConfig& config,
+                             const std::function<void(const EpochReport&)>& progress, const std::atomic<bool>* stop, const Model* resume) {
+    std::vector<std::vector<VtpPoint>> data;
+    for (const auto& pts : sequences)
+        if (pts.size() >= 2) data.push_back(pts);
+    if (data.empty()) throw InputError("no target sequences to learn from (each example needs two targets)");
+    Shape shape = shape_in;
+    shape.inputs = 3;
+    shape.pen_head = true;
+    const auto make = [&](const Normalisation& n) {
+        std::vector<Sequence> seqs;
+        for (const auto& d : data) seqs.push_back(make_vtp_sequence(d, n));
+        return seqs;
+    };
+    return detail::train_model("vtp", shape, resume != nullptr ? resume->norm : fit_vtp_normalisation(data), vtp_digest(data), make,
+                               data.size(), config, progress, stop, resume);
+}
+
+DppTraining train_vtp(std::span<const Plan> plans, const Shape& shape, const TrainConfig& config,
                       const std::function<void(const EpochReport&)>& progress, const std::atomic<bool>* stop, const Model* resume) {
     std::vector<std::vector<VtpPoint>> data;
-    for (const Plan& p : plans) {
-        auto pts = vtp_points(p);
-        if (pts.size() >= 2) data.push_back(std::move(pts));
-    }
-    if (data.empty()) throw InputError("no target sequences to learn from (each example needs two targets)");
-    DppTraining out;
-    Model& m = out.model;
-    m.kind = "vtp";
-    if (resume != nullptr) {
-        if (!resume->checkpoint) throw InputError("the model given to resume is not a checkpoint");
-        if (resume->kind != "vtp") throw InputError("the checkpoint given to resume is a '" + resume->kind + "' model, not a VTP");
-        m.shape = resume->shape;
-        m.norm = resume->norm;
-        m.net = resume->net;
-    } else {
-        m.shape = shape_in;
-        m.shape.inputs = 3;
-        m.shape.pen_head = true;
-        m.norm = fit_vtp_normalisation(data);
-        m.net = Network<float>(m.shape);
-        m.net.initialise(config.seed);
-    }
-    m.data_digest = vtp_digest(data);
-    if (resume != nullptr && resume->data_digest != m.data_digest)
-        throw InputError("the checkpoint was trained on different data (digest " + resume->data_digest + ", these examples give " +
-                         m.data_digest + ")");
-    std::vector<Sequence> seqs;
-    for (const auto& d : data) seqs.push_back(make_vtp_sequence(d, m.norm));
-    Trainer trainer(m.net, std::move(seqs), config);
-    if (resume != nullptr) trainer.restore(*resume->checkpoint);
-    out.training_sequences = trainer.training_sequences();
-    out.validation_sequences = trainer.validation_sequences();
-    out.finished = trainer.run(progress, stop);
-    m.training = {{"seq_length", config.seq_length}, {"batch", config.batch}, {"epochs", config.epochs},
-                  {"epochs_run", trainer.state().epoch}, {"learning_rate", config.learning_rate},
-                  {"clip_norm", config.clip_norm}, {"keep", config.keep}, {"validation_fraction", config.validation_fraction},
-                  {"patience", config.patience}, {"seed", config.seed}, {"sequences", data.size()},
-                  {"training_sequences", out.training_sequences}, {"validation_sequences", out.validation_sequences},
-                  {"best_validation_nll", std::isfinite(trainer.best_validation()) ? nlohmann::json(trainer.best_validation()) : nlohmann::json()}};
-    if (!out.finished) m.checkpoint = trainer.state();
-    return out;
+    for (const Plan& p : plans) data.push_back(vtp_points(p));
+    return train_vtp_points(data, shape, config, progress, stop, resume);
 }
 
 double vtp_nll(Model& model, std::span<const Plan> plans) {
@@ -178,42 +178,34 @@ double vtp_nll(Model& model, std::span<const Plan> plans) {
 }
 
 std::vector<VtpPoint> sample_points(Model& model, const TargetSampleOptions& o) {
-    if (model.kind != "vtp" || !model.shape.pen_head) throw InputError("the model is a '" + model.kind + "' model, not a VTP");
+    detail::Runner run(model, "vtp", "VTP", o.seed, o.bias);
     if (o.targets < 2) throw InputError("generate: at least 2 targets are needed");
     const Normalisation& n = model.norm;
-    const int K = model.shape.mixtures;
-    Network<float>& net = model.net;
-    State<float> state = net.initial_state();
-    std::vector<float> y(static_cast<std::size_t>(model.shape.outputs()));
     float x[3];
     std::vector<VtpPoint> out;
     out.reserve(o.targets);
     if (o.prime != nullptr) {
         for (const VtpPoint& p : vtp_points(*o.prime)) {
             vtp_input(p, n, x);
-            net.step(state, x, y);
+            run.step(x);
         }
     } else {
         out.push_back({Vec2{}, true});
         vtp_input(out.back(), n, x);
-        net.step(state, x, y);
+        run.step(x);
     }
-    MixtureSampler sampler(o.seed, o.bias);
-    const std::span<const float> mixture(y.data(), static_cast<std::size_t>(6 * K));
     while (out.size() < o.targets) {
-        const auto [z1, z2] = sampler.sample(mixture, K);
+        const auto [z1, z2] = run.draw();
         VtpPoint p;
-        const double dx = z1 * n.scale[0] + n.mean[0];
-        const double dy = z2 * n.scale[1] + n.mean[1];
-        p.dv = {std::isfinite(dx) ? std::clamp(dx, -kMaxStep, kMaxStep) : 0.0, std::isfinite(dy) ? std::clamp(dy, -kMaxStep, kMaxStep) : 0.0};
-        p.pen_up = sampler.bernoulli(static_cast<double>(y[static_cast<std::size_t>(6 * K)]));
+        p.dv = {detail::denormalise(z1, n, 0, -kMaxStep, kMaxStep, 0.0), detail::denormalise(z2, n, 1, -kMaxStep, kMaxStep, 0.0)};
+        p.pen_up = run.pen_up();
         if (out.empty()) {  // after priming, the new tag starts a gesture at the origin
             p.dv = {};
             p.pen_up = true;
         }
         out.push_back(p);
         vtp_input(p, n, x);
-        net.step(state, x, y);
+        run.step(x);
     }
     return out;
 }

@@ -85,25 +85,28 @@ double knob(const char* name, double fallback) {
 
 struct Fixture {
     std::vector<Plan> jules = letters("jules"), max = letters("max");
+    std::vector<std::vector<VtpPoint>> chains;  // the training sequences
     Model model;
     Fixture() {
-        std::vector<Plan> data;
+        // One group per writer: each letter and its copies; chains of several letters by one hand.
+        std::vector<std::vector<Plan>> groups(2);
         std::uint64_t seed = 1;
-        for (const auto* w : {&jules, &max})
-            for (const Plan& p : *w) {
-                data.push_back(p);
+        for (std::size_t w = 0; w < 2; ++w)
+            for (const Plan& p : w == 0 ? jules : max) {
+                groups[w].push_back(p);
                 for (Plan& q : augment_targets(p, static_cast<std::size_t>(knob("DUCTUS_VTP_COPIES", 4)), knob("DUCTUS_VTP_OFFSET", 0.002), ++seed))
-                    data.push_back(std::move(q));
+                    groups[w].push_back(std::move(q));
             }
+        chains = make_chains(groups, static_cast<std::size_t>(knob("DUCTUS_VTP_CHAIN", 4)), 17);
         TrainConfig c;
         c.seq_length = static_cast<int>(knob("DUCTUS_VTP_SEQ", 48));
         c.batch = static_cast<int>(knob("DUCTUS_VTP_BATCH", 16));
-        c.epochs = static_cast<int>(knob("DUCTUS_VTP_EPOCHS", 30));
+        c.epochs = static_cast<int>(knob("DUCTUS_VTP_EPOCHS", 100));
         c.patience = c.epochs;
         c.keep = knob("DUCTUS_VTP_KEEP", 1.0);
         c.learning_rate = knob("DUCTUS_VTP_LR", 3e-3);
         const Shape shape{3, static_cast<int>(knob("DUCTUS_VTP_HIDDEN", 48)), 2, static_cast<int>(knob("DUCTUS_VTP_K", 12)), true};
-        model = train_vtp(data, shape, c).model;
+        model = train_vtp_points(chains, shape, c).model;
     }
 };
 
@@ -129,6 +132,13 @@ void row(const char* name, const Stats& s, const Stats& ref) {
     if (!print_table()) return;
     std::printf("| %-22s | %5zu | %.4f | %.3f | %.3f | %.4f | %.3f | %.3f |\n", name, s.lengths.size(), mean(s.lengths), ks(s.lengths, ref.lengths),
                 s.pen_up_rate(), mean(s.turns), ks(s.turns, ref.turns), ref.pen_up_rate());
+    if (std::getenv("DUCTUS_VTP_QUANTILES") != nullptr) {
+        std::vector<double> l = s.lengths;
+        std::sort(l.begin(), l.end());
+        std::printf("    |Δv| quantiles:");
+        for (double q : {0.05, 0.1, 0.25, 0.5, 0.75, 0.9, 0.95}) std::printf(" %.3f", l[static_cast<std::size_t>(q * static_cast<double>(l.size() - 1))]);
+        std::printf("\n");
+    }
 }
 
 }  // namespace
@@ -162,6 +172,8 @@ TEST_CASE("VTP: sampled sequences match the training statistics, and priming mov
     std::vector<Plan> both = f.jules;
     both.insert(both.end(), f.max.begin(), f.max.end());
     const Stats data = stats_of(both), sj = stats_of(f.jules), sm = stats_of(f.max);
+    Stats trained;  // the chains add a pen-up per letter boundary
+    for (const auto& c : f.chains) trained.add(c);
     const Stats gen = sampled(f.model, nullptr, 250, 100);
     const Stats pj = sampled(f.model, &f.jules, 40, 200), pm = sampled(f.model, &f.max, 40, 300);
     if (print_table()) {
@@ -169,25 +181,33 @@ TEST_CASE("VTP: sampled sequences match the training statistics, and priming mov
         row("data (both) vs both", data, data);
         row("jules data vs both", sj, data);
         row("max data vs both", sm, data);
+        row("chains vs both", trained, data);
         row("unprimed vs both", gen, data);
+        row("unprimed vs chains", gen, trained);
         row("primed jules vs jules", pj, sj);
         row("primed jules vs max", pj, sm);
         row("primed max vs max", pm, sm);
         row("primed max vs jules", pm, sj);
     }
-    // Unprimed samples against all training letters (measured: KS 0.10 and 0.14, pen-up rate 0.082
-    // against 0.073; the two writers differ from their union by KS 0.04–0.08).
-    CHECK(ks(gen.lengths, data.lengths) < 0.15);
-    CHECK(ks(gen.turns, data.turns) < 0.20);
-    CHECK(std::abs(gen.pen_up_rate() - data.pen_up_rate()) < 0.3 * data.pen_up_rate());
+    // Unprimed samples against all training letters (measured: KS |Δv| 0.068, KS turn 0.071, mean
+    // |turn| 0.97 against 0.90; the two writers differ from their union by KS 0.04–0.08), and the
+    // pen-up rate against the training chains, which add a lift between letters (0.102 against 0.091).
+    CHECK(ks(gen.lengths, data.lengths) < 0.10);
+    CHECK(ks(gen.turns, data.turns) < 0.12);
+    CHECK(std::abs(mean(gen.turns) - mean(data.turns)) < 0.12 * mean(data.turns));
+    CHECK(std::abs(mean(gen.lengths) - mean(data.lengths)) < 0.12 * mean(data.lengths));
+    CHECK(std::abs(gen.pen_up_rate() - trained.pen_up_rate()) < 0.2 * trained.pen_up_rate());
     // jules' letters have longer displacements and sharper turns than max's; priming with each
     // writer's letters moves the samples' means the same way.
     REQUIRE(mean(sj.lengths) > mean(sm.lengths));
     REQUIRE(mean(sj.turns) > mean(sm.turns));
     CHECK(mean(pj.lengths) > mean(pm.lengths) * 1.05);
     CHECK(mean(pj.turns) > mean(pm.turns));
-    // Primed with max, the lengths are closer to max's than to jules'.
+    // Primed with max, the lengths are closer to max's than to jules'; primed with jules, the
+    // turning angles are closer to jules' than to max's. (Not achieved: primed with jules, the
+    // length distribution is still closer to max's by KS, 0.061 against 0.101.)
     CHECK(ks(pm.lengths, sm.lengths) < ks(pm.lengths, sj.lengths));
+    CHECK(ks(pj.turns, sj.turns) < ks(pj.turns, sm.turns));
 }
 
 TEST_CASE("VTP sampling and generation: deterministic per seed, valid plans, kind checked", "[rmdn][vtp]") {

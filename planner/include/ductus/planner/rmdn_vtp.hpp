@@ -36,7 +36,21 @@ Sequence make_vtp_sequence(std::span<const VtpPoint> points, const Normalisation
 /// deviation `offset` × the plan's bounding-box diagonal (the VTP's augmentation, §4.3).
 std::vector<Plan> augment_targets(const Plan& plan, std::size_t count, double offset, std::uint64_t seed);
 
-/// Trains a VTP (model kind "vtp", Shape::pen_head) on `plans`; as train_dpp otherwise.
+/// The points of several plans as one sequence: each plan in units of its own bounding-box
+/// diagonal, its box placed `gap` diagonals to the right of the previous one, and its first point
+/// reached with a pen-up. Trained on such chains, the VTP learns how a hand goes on after a
+/// drawing ends, which is what sampling after a prime (or past one drawing's length) asks of it.
+std::vector<VtpPoint> chain_points(std::span<const Plan> plans, double gap = 0.25);
+/// Each group's plans in a seeded order, cut into chains of `length` (the last may be shorter).
+/// Group by writer: a chain then holds one hand only.
+std::vector<std::vector<VtpPoint>> make_chains(std::span<const std::vector<Plan>> groups, std::size_t length, std::uint64_t seed);
+
+/// Trains a VTP (model kind "vtp", Shape::pen_head) on point sequences (vtp_points, make_chains);
+/// as train_dpp otherwise.
+DppTraining train_vtp_points(std::span<const std::vector<VtpPoint>> sequences, const Shape& shape, const TrainConfig& config,
+                             const std::function<void(const EpochReport&)>& progress = {}, const std::atomic<bool>* stop = nullptr,
+                             const Model* resume = nullptr);
+/// train_vtp_points on one sequence per plan.
 DppTraining train_vtp(std::span<const Plan> plans, const Shape& shape, const TrainConfig& config,
                       const std::function<void(const EpochReport&)>& progress = {}, const std::atomic<bool>* stop = nullptr,
                       const Model* resume = nullptr);
