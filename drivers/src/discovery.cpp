@@ -3,8 +3,10 @@
 #include <libserialport.h>
 #include <libusb-1.0/libusb.h>
 
+#include <algorithm>
 #include <array>
 #include <chrono>
+#include <cmath>
 #include <thread>
 
 namespace ductus::drivers {
@@ -104,22 +106,101 @@ std::optional<PortInfo> choose_port(const std::vector<PortInfo>& ports, std::spa
     return std::nullopt;
 }
 
-std::optional<PortInfo> wait_for_device(PortEnumerator& e, const std::function<bool(const PortInfo&)>& accept,
-                                        double timeout_s, double interval_s, const std::function<void(double)>& sleep) {
-    double waited = 0;
+namespace {
+
+class LibusbHotplug final : public HotplugMonitor {
+public:
+    ~LibusbHotplug() override {
+        if (ctx_ == nullptr) return;
+        if (registered_) libusb_hotplug_deregister_callback(ctx_, handle_);
+        libusb_exit(ctx_);
+    }
+    bool open() {
+        if (libusb_init(&ctx_) != 0) {
+            ctx_ = nullptr;
+            return false;
+        }
+        if (libusb_has_capability(LIBUSB_CAP_HAS_HOTPLUG) == 0) return false;
+        registered_ = libusb_hotplug_register_callback(ctx_, LIBUSB_HOTPLUG_EVENT_DEVICE_ARRIVED, static_cast<libusb_hotplug_flag>(0),
+                                                       LIBUSB_HOTPLUG_MATCH_ANY, LIBUSB_HOTPLUG_MATCH_ANY, LIBUSB_HOTPLUG_MATCH_ANY,
+                                                       &LibusbHotplug::arrived, this, &handle_) == LIBUSB_SUCCESS;
+        return registered_;
+    }
+    bool wait_for_arrival(double timeout_s) override {
+        const auto deadline = std::chrono::steady_clock::now() + std::chrono::duration<double>(std::max(0.0, timeout_s));
+        while (arrivals_ == 0) {
+            const double left = std::chrono::duration<double>(deadline - std::chrono::steady_clock::now()).count();
+            if (left <= 0) break;
+            const double slice = std::min(left, 0.1);  // bounded, whatever the event loop does
+            timeval tv{static_cast<time_t>(slice), static_cast<suseconds_t>((slice - std::floor(slice)) * 1e6)};
+            if (libusb_handle_events_timeout_completed(ctx_, &tv, nullptr) != 0) {
+                std::this_thread::sleep_for(std::chrono::duration<double>(slice));
+            }
+        }
+        const bool any = arrivals_ > 0;
+        arrivals_ = 0;
+        return any;
+    }
+
+private:
+    static int LIBUSB_CALL arrived(libusb_context*, libusb_device*, libusb_hotplug_event, void* self) {
+        ++static_cast<LibusbHotplug*>(self)->arrivals_;
+        return 0;  // stay registered
+    }
+    libusb_context* ctx_ = nullptr;
+    libusb_hotplug_callback_handle handle_{};
+    bool registered_ = false;
+    int arrivals_ = 0;
+};
+
+}  // namespace
+
+std::unique_ptr<HotplugMonitor> open_usb_hotplug() {
+    auto m = std::make_unique<LibusbHotplug>();
+    if (!m->open()) return nullptr;
+    return m;
+}
+
+std::optional<PortInfo> wait_for_device(PortEnumerator& e, const std::function<bool(const PortInfo&)>& accept, const DeviceWait& w) {
+    const auto now = [&] {
+        if (w.now) return w.now();
+        return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+    };
+    const auto sleep = [&](double dt) {
+        if (w.sleep) w.sleep(dt);
+        else std::this_thread::sleep_for(std::chrono::duration<double>(dt));
+    };
+    const double deadline = now() + std::max(0.0, w.timeout_s);
+    double settling_until = -1e300;
     while (true) {
         for (const auto& p : e.list()) {
             if (accept(p)) return p;
         }
-        if (waited >= timeout_s) return std::nullopt;
-        const double dt = std::min(interval_s, timeout_s - waited);
-        if (sleep) {
-            sleep(dt);
-        } else {
-            std::this_thread::sleep_for(std::chrono::duration<double>(dt));
+        const double t = now();
+        const double left = deadline - t;
+        if (left <= 0) return std::nullopt;
+        if (w.hotplug == nullptr || t < settling_until) {
+            sleep(std::min(w.interval_s, left));
+        } else if (w.hotplug->wait_for_arrival(std::min(w.rescan_s, left))) {
+            settling_until = now() + w.settle_s;
         }
-        waited += dt;
     }
+}
+
+std::optional<PortInfo> wait_for_device(PortEnumerator& e, const std::function<bool(const PortInfo&)>& accept,
+                                        double timeout_s, double interval_s, const std::function<void(double)>& sleep) {
+    // Polling on a clock made of the sleeps, so a test's fake sleep is its clock too.
+    double waited = 0;
+    DeviceWait w;
+    w.timeout_s = timeout_s;
+    w.interval_s = interval_s;
+    w.now = [&] { return waited; };
+    w.sleep = [&](double dt) {
+        if (sleep) sleep(dt);
+        else std::this_thread::sleep_for(std::chrono::duration<double>(dt));
+        waited += dt;
+    };
+    return wait_for_device(e, accept, w);
 }
 
 }  // namespace ductus::drivers

@@ -5,51 +5,163 @@
 #include <memory>
 
 namespace ductus::drivers {
+namespace {
+
+/// The program's own pen command (its servo delay included), else a bare one.
+std::string program_pen_line(const std::vector<std::string>& program, bool up) {
+    for (const auto& l : program) {
+        const link::EbbEffect e = link::ebb_command_effect(l);
+        if (e.pen_up && *e.pen_up == up && !e.moves()) return l;
+    }
+    return up ? link::ebb_pen_up() : link::ebb_pen_down();
+}
+
+std::string with_journal(const std::string& what, const JournalWriter* journal) {
+    return journal ? what + "; progress is kept in " + journal->path() + ": continue with ductus plot --resume " + journal->path() : what;
+}
+
+/// Runs one EbbSession to its end over the transport; the callbacks see it every cycle.
+class Runner {
+public:
+    Runner(Transport& t, const Clock& clock, const EbbPlotJob& job, const PlotHooks& hooks)
+        : t_(t), clock_(clock), job_(job), hooks_(hooks) {}
+
+    /// `before_write(s)` runs after poll() and before its bytes go out (the journal records "sent" then).
+    template <class BeforeWrite, class Cycle>
+    void run(link::EbbSession& s, BeforeWrite before_write, Cycle cycle) {
+        std::array<char, 2048> buf{};
+        while (!s.finished()) {
+            const std::string out = s.poll(clock_.now());
+            before_write(s);
+            if (!out.empty()) t_.write(out);
+            const std::size_t n = t_.read(buf, job_.poll_s);
+            if (n) s.receive({buf.data(), n}, clock_.now());
+            cycle(s);
+        }
+    }
+    /// A short exchange (connect, idle, queries) with no program commands in it.
+    link::EbbSession query(std::vector<link::StreamLine> commands, bool flush) {
+        link::EbbOptions o = job_.options;
+        o.flush_partial_line = flush;
+        link::EbbSession s(std::move(commands), o, clock_.now());
+        run(s, [](const link::EbbSession&) {}, [&](const link::EbbSession& x) { progress(x, "connecting", -1); });
+        if (s.phase() == link::EbbPhase::Failed) throw WorkError(s.failure());
+        return s;
+    }
+    void progress(const link::EbbSession& s, const std::string& state, long base) {
+        if (!hooks_.progress || clock_.now() - last_progress_ < 0.1) return;
+        last_progress_ = clock_.now();
+        PlotProgress p;
+        p.total = job_.lines.size();
+        const long k = std::max(base, s.last_acked_index());
+        p.acked = static_cast<std::size_t>(k + 1);
+        if (k >= 0 && static_cast<std::size_t>(k) < job_.planned_end_s.size() && job_.estimated_s > 0) {
+            p.fraction = std::min(1.0, job_.planned_end_s[static_cast<std::size_t>(k)] / job_.estimated_s);
+            p.eta_s = std::max(0.0, job_.estimated_s - job_.planned_end_s[static_cast<std::size_t>(k)]);
+        } else if (p.total) {
+            p.fraction = static_cast<double>(p.acked) / static_cast<double>(p.total);
+        }
+        p.state = state;
+        hooks_.progress(p);
+    }
+
+private:
+    Transport& t_;
+    const Clock& clock_;
+    const EbbPlotJob& job_;
+    const PlotHooks& hooks_;
+    double last_progress_ = -1e9;
+};
+
+}  // namespace
+
+std::vector<std::string> ebb_resume_preamble(const std::vector<std::string>& program, const link::EbbState& at,
+                                             std::optional<bool> board_pen_up) {
+    std::vector<std::string> out;
+    if (!board_pen_up || !*board_pen_up) out.push_back(program_pen_line(program, true));
+    if (at.pen_up && !*at.pen_up) out.push_back(program_pen_line(program, false));
+    return out;
+}
 
 PlotResult plot_ebb(Transport& t, const Clock& clock, const EbbPlotJob& job, const PlotHooks& hooks) {
     PlotResult result;
     result.estimated_s = job.estimated_s;
     std::unique_ptr<JournalWriter> journal;
-    if (!job.journal_path.empty()) journal = std::make_unique<JournalWriter>(job.journal_path, job.header);
-    std::vector<link::StreamLine> lines;
-    for (std::size_t i = 0; i < job.lines.size(); ++i) lines.push_back({job.lines[i], static_cast<long>(i)});
-    link::EbbSession s(std::move(lines), job.options, clock.now());
-    std::array<char, 2048> buf{};
+    Runner runner(t, clock, job, hooks);
     const double started = clock.now();
-    double last_progress = -1e9;
-    bool aborted = false;
+    long first = 0;  // first program command of this run
+    std::vector<link::StreamLine> lines;
     try {
-        while (!s.finished()) {
-            const Interrupt in = hooks.interrupt ? hooks.interrupt() : Interrupt::none;
-            if (in != Interrupt::none && !aborted) {
-                // The EBB has no feed hold that keeps the FIFO: stop now, pen up.
-                s.abort();
-                aborted = true;
-            }
-            const std::string out = s.poll(clock.now());
-            if (!out.empty()) t.write(out);
-            const std::size_t n = t.read(buf, job.poll_s);
-            if (n) s.receive({buf.data(), n}, clock.now());
-            if (journal) journal->progress(s.last_acked_index(), s.last_acked_index());
-            if (hooks.progress && clock.now() - last_progress >= 0.1) {
-                last_progress = clock.now();
-                PlotProgress p;
-                p.total = job.lines.size();
-                p.acked = static_cast<std::size_t>(s.last_acked_index() + 1);
-                const long k = s.last_acked_index();
-                if (k >= 0 && !job.planned_end_s.empty() && job.estimated_s > 0) {
-                    p.fraction = std::min(1.0, job.planned_end_s[static_cast<std::size_t>(k)] / job.estimated_s);
-                    p.eta_s = std::max(0.0, job.estimated_s - job.planned_end_s[static_cast<std::size_t>(k)]);
-                } else if (p.total) {
-                    p.fraction = static_cast<double>(p.acked) / static_cast<double>(p.total);
-                }
-                p.state = aborted ? "stopping" : (s.phase() == link::EbbPhase::Connecting ? "connecting" : "run");
-                hooks.progress(p);
-            }
+        const bool resuming = job.resume && job.resume->state.sent >= 0;
+        if (job.resume && job.resume->state.done) {
+            result.completed = true;
+            return result;
         }
-    } catch (const WorkError& e) {
-        if (!journal) throw;
-        throw TransportClosed(std::string(e.what()) + "; progress is kept in " + journal->path());
+        if (resuming) {
+            // The board runs its FIFO to the end without us: wait until it is idle, then ask where it is.
+            if (!job.journal_path.empty()) journal = std::make_unique<JournalWriter>(job.journal_path);
+            runner.query({}, true);
+            const link::EbbSession q = runner.query({{"QS", -1}, {"QP", -1}}, false);
+            std::optional<std::array<std::int64_t, 2>> qs;
+            std::optional<bool> pen_up;
+            for (const auto& d : q.query_data()) {
+                if (auto v = link::parse_ebb_qs(d)) qs = v;
+                else if (d == "0" || d == "1") pen_up = d == "1";
+            }
+            if (!qs) throw WorkError("the EiBotBoard did not report its step position (QS)");
+            const auto states = link::ebb_end_states(job.lines);
+            const Journal& j = *job.resume;
+            const auto k = link::ebb_resume_point(states, j.state.acked, j.state.sent, {*qs, pen_up});
+            if (!k) {
+                throw WorkError("cannot tell how far the EiBotBoard got: its step position " + std::to_string((*qs)[0]) + "," +
+                                std::to_string((*qs)[1]) + " is the end of none of program commands " +
+                                std::to_string(j.state.acked + 2) + "…" + std::to_string(j.state.sent + 1) +
+                                " that were in flight. Was it power-cycled, or its motors moved by hand? The journal is kept.");
+            }
+            first = *k + 1;
+            // From here the resume point is certain: record it, so an interrupted resume starts from it.
+            if (journal) journal->progress(*k, *k);
+            const link::EbbState at = *k >= 0 ? states[static_cast<std::size_t>(*k)] : link::EbbState{};
+            if (static_cast<std::size_t>(first) < job.lines.size()) {
+                for (auto& l : ebb_resume_preamble(job.lines, at, pen_up)) lines.push_back({std::move(l), -1});
+            }
+        } else {
+            if (!job.journal_path.empty()) journal = std::make_unique<JournalWriter>(job.journal_path, job.header);
+            // Count steps from the program's start: QS after a disconnect is then the program's own position.
+            // (A resume of a plot that never got past its start flushes what the break may have left.)
+            runner.query({{"CS", -1}}, job.resume.has_value());
+        }
+    } catch (const TransportClosed& e) {
+        throw TransportClosed(with_journal(e.what(), journal.get()));
+    } catch (const link::LinkTimeout& e) {
+        throw link::LinkTimeout(with_journal(e.what(), journal.get()));
+    }
+    result.resumed_at = static_cast<std::size_t>(first);
+    for (std::size_t i = static_cast<std::size_t>(first); i < job.lines.size(); ++i) lines.push_back({job.lines[i], static_cast<long>(i)});
+
+    link::EbbSession s(std::move(lines), job.options, clock.now());
+    bool aborted = false;
+    const long base = first - 1;
+    try {
+        runner.run(
+            s,
+            [&](const link::EbbSession& x) {
+                if (journal) journal->progress(std::max(base, x.last_acked_index()), std::max(base, x.last_sent_index()));
+            },
+            [&](link::EbbSession& x) {
+                const Interrupt in = hooks.interrupt ? hooks.interrupt() : Interrupt::none;
+                if (in != Interrupt::none && !aborted) {
+                    // The EBB has no feed hold that keeps the FIFO: stop now, pen up.
+                    x.abort();
+                    aborted = true;
+                }
+                if (journal) journal->progress(std::max(base, x.last_acked_index()), std::max(base, x.last_sent_index()));
+                runner.progress(x, aborted ? "stopping" : (x.phase() == link::EbbPhase::Connecting ? "connecting" : "run"), base);
+            });
+    } catch (const TransportClosed& e) {
+        throw TransportClosed(with_journal(e.what(), journal.get()));
+    } catch (const link::LinkTimeout& e) {
+        throw link::LinkTimeout(with_journal(e.what(), journal.get()));
     }
     result.lines_sent = s.lines_sent();
     result.ok = s.lines_acked();

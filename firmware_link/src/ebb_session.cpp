@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cstdio>
 #include <cstdlib>
+#include <charconv>
+#include <cctype>
 
 namespace ductus::link {
 
@@ -25,11 +27,117 @@ bool ebb_version_at_least(std::string_view have, std::string_view want) {
     return true;
 }
 
+namespace {
+
+bool parse_field(std::string_view s, std::int64_t& v) {
+    while (!s.empty() && s.front() == ' ') s.remove_prefix(1);
+    while (!s.empty() && s.back() == ' ') s.remove_suffix(1);
+    if (!s.empty() && s.front() == '+') s.remove_prefix(1);
+    if (s.empty()) return false;
+    const auto r = std::from_chars(s.data(), s.data() + s.size(), v);
+    return r.ec == std::errc() && r.ptr == s.data() + s.size();
+}
+
+std::vector<std::int64_t> fields(std::string_view command, std::string& name) {
+    std::vector<std::int64_t> out;
+    const auto comma = command.find(',');
+    name = std::string(command.substr(0, comma));
+    for (char& c : name) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+    while (!name.empty() && name.back() == ' ') name.pop_back();
+    if (comma == std::string_view::npos) return out;
+    std::string_view rest = command.substr(comma + 1);
+    for (;;) {
+        const auto next = rest.find(',');
+        std::int64_t v = 0;
+        if (!parse_field(rest.substr(0, next), v)) v = 0;
+        out.push_back(v);
+        if (next == std::string_view::npos) break;
+        rest.remove_prefix(next + 1);
+    }
+    return out;
+}
+
+}  // namespace
+
+EbbEffect ebb_command_effect(std::string_view command) {
+    EbbEffect e;
+    std::string name;
+    const std::vector<std::int64_t> a = fields(command, name);
+    auto arg = [&](std::size_t i) { return i < a.size() ? a[i] : 0; };
+    if (name == "SM") {
+        e.steps = {arg(1), arg(2)};
+    } else if (name == "LM") {
+        e.steps = {arg(1), arg(4)};
+    } else if (name == "XM") {  // XM,duration,A,B: m1 = A + B, m2 = A − B
+        e.steps = {arg(1) + arg(2), arg(1) - arg(2)};
+    } else if (name == "SP" && !a.empty()) {
+        e.pen_up = a[0] != 0;
+    }
+    return e;
+}
+
+std::vector<EbbState> ebb_end_states(const std::vector<std::string>& commands, EbbState start) {
+    std::vector<EbbState> out;
+    out.reserve(commands.size());
+    EbbState s = start;
+    for (const auto& c : commands) {
+        const EbbEffect e = ebb_command_effect(c);
+        s.steps[0] += e.steps[0];
+        s.steps[1] += e.steps[1];
+        if (e.pen_up) s.pen_up = e.pen_up;
+        out.push_back(s);
+    }
+    return out;
+}
+
+std::optional<long> ebb_resume_point(const std::vector<EbbState>& end_states, long acked, long sent, const EbbState& board) {
+    const long last = std::min(sent, static_cast<long>(end_states.size()) - 1);
+    std::optional<long> by_steps, by_both;
+    for (long k = std::max(-1L, acked); k <= last; ++k) {
+        const EbbState s = k < 0 ? EbbState{} : end_states[static_cast<std::size_t>(k)];
+        if (s.steps != board.steps) continue;
+        if (!by_steps) by_steps = k;
+        if (!by_both && s.matches(board)) by_both = k;
+    }
+    // The pen tells apart commands that differ only in the pen (an SP in doubt); a lone candidate
+    // is taken on its steps (an interrupted resume may have left the pen lifted).
+    return by_both ? by_both : by_steps;
+}
+
+std::optional<std::array<std::int64_t, 2>> parse_ebb_qs(std::string_view line) {
+    const auto comma = line.find(',');
+    if (comma == std::string_view::npos) return std::nullopt;
+    std::array<std::int64_t, 2> v{};
+    if (!parse_field(line.substr(0, comma), v[0]) || !parse_field(line.substr(comma + 1), v[1])) return std::nullopt;
+    return v;
+}
+
 EbbSession::EbbSession(std::vector<StreamLine> commands, EbbOptions options, double now)
     : commands_(std::move(commands)), opt_(std::move(options)), started_(now), last_rx_(now) {
+    std::vector<std::string> texts;
     for (auto& c : commands_) {
         while (!c.text.empty() && (c.text.back() == '\r' || c.text.back() == '\n')) c.text.pop_back();
+        texts.push_back(c.text);
     }
+    states_ = ebb_end_states(texts);
+    for (std::size_t i = 0; i < states_.size(); ++i) {
+        effect_.push_back(!states_[i].matches(i == 0 ? EbbState{} : states_[i - 1]));
+    }
+}
+
+bool EbbSession::may_send(std::size_t slot) const {
+    if (!opt_.unique_doubt || aborting_ || slot >= states_.size()) return true;
+    bool in_flight = false;
+    for (const Pending& p : pending_) {
+        if (p.query || p.slot >= states_.size()) continue;
+        in_flight = true;
+        // A command that changes nothing is told apart from its neighbours only by its OK: nothing
+        // follows it until that came (so a break leaves at most it in doubt, sent again on resume).
+        if (!effect_[p.slot] || states_[slot].matches(states_[p.slot])) return false;
+    }
+    if (!effect_[slot]) return !in_flight;  // changes nothing: goes alone
+    const EbbState before = acked_slot_ ? states_[*acked_slot_] : (slot == 0 ? EbbState{} : states_[slot - 1]);
+    return !(acked_slot_ && states_[slot].matches(before));
 }
 
 void EbbSession::fail(std::string why) {
@@ -88,8 +196,11 @@ void EbbSession::handle_line(std::string_view line) {
         pending_.pop_front();
         ++acked_;
         if (p.index >= 0) last_acked_index_ = p.index;
+        if (p.slot < states_.size()) acked_slot_ = p.slot;
+        return;
     }
-    // Other lines are query data (QS, ES counts) preceding their OK.
+    // Other lines are query data (QS, QP, ES counts) preceding their OK.
+    if (data_.size() < 64) data_.emplace_back(line);
 }
 
 std::string EbbSession::poll(double now) {
@@ -99,6 +210,12 @@ std::string EbbSession::poll(double now) {
         if (now - started_ > opt_.connect_timeout_s) {
             throw LinkTimeout("no answer from the EiBotBoard within " + std::to_string(opt_.connect_timeout_s).substr(0, 4) +
                               " s to the version query 'V'");
+        }
+        if (opt_.flush_partial_line && !flushed_) {
+            // ",X" ends any half-written command with a field no command accepts: the board answers
+            // an error and executes nothing; the error comes before the version line and is dropped.
+            out += ",X\r";
+            flushed_ = true;
         }
         if (now - last_v_ >= 1.0) {
             out += "V\r";
@@ -113,18 +230,20 @@ std::string EbbSession::poll(double now) {
         throw LinkTimeout(buf);
     }
     if (phase_ == EbbPhase::Streaming) {
-        while (cursor_ < commands_.size() && pending_.size() < opt_.window) {
-            const StreamLine& c = commands_[cursor_++];
+        while (cursor_ < commands_.size() && pending_.size() < opt_.window && may_send(cursor_)) {
+            const std::size_t slot = cursor_++;
+            const StreamLine& c = commands_[slot];
             out += c.text;
             out += '\r';
-            pending_.push_back({c.text, c.index, false});
+            pending_.push_back({c.text, c.index, false, slot});
+            if (c.index > last_sent_index_) last_sent_index_ = c.index;
             ++sent_;
         }
         if (cursor_ >= commands_.size()) phase_ = EbbPhase::Draining;
     }
     if (phase_ == EbbPhase::Draining && pending_.empty() && now - last_poll_ >= opt_.poll_interval_s) {
         out += "QM\r";
-        pending_.push_back({"QM", -1, true});
+        pending_.push_back({"QM", -1, true, static_cast<std::size_t>(-1)});
         last_poll_ = now;
     }
     return out;

@@ -2,6 +2,7 @@
 // the VID:PID table, and waiting for a device through a fake enumerator.
 #include <catch2/catch.hpp>
 
+#include <chrono>
 #include <filesystem>
 
 #include <nlohmann/json.hpp>
@@ -47,6 +48,16 @@ TEST_CASE("the VID:PID table recognises the usual plotter boards") {
 }
 
 namespace {
+/// An EiBotBoard as libserialport would list it.
+PortInfo ebb_port(const std::string& path) {
+    PortInfo p;
+    p.path = path;
+    p.vid = 0x04d8;
+    p.pid = 0xfd92;
+    classify(p);
+    return p;
+}
+
 struct FakeEnumerator : PortEnumerator {
     int calls = 0;
     int appears_at = 3;
@@ -57,14 +68,7 @@ struct FakeEnumerator : PortEnumerator {
         tty.path = "/dev/ttyS0";
         tty.transport = "native";
         v.push_back(tty);
-        if (calls >= appears_at) {
-            PortInfo p;
-            p.path = "/dev/ttyACM7";
-            p.vid = 0x04d8;
-            p.pid = 0xfd92;
-            classify(p);
-            v.push_back(p);
-        }
+        if (calls >= appears_at) v.push_back(ebb_port("/dev/ttyACM7"));
         return v;
     }
 };
@@ -89,4 +93,95 @@ TEST_CASE("waiting for a device returns when it is plugged in, and gives up at t
     const auto chosen = choose_port(e.list(), kinds);
     REQUIRE(chosen);
     CHECK(chosen->path == "/dev/ttyACM7");
+}
+
+namespace {
+/// A USB bus on a fake clock: the board arrives at `arrives_at`, its tty node `tty_delay` later.
+struct FakeBus {
+    double now = 0, arrives_at = 1e9, tty_delay = 0.6;
+    int waits = 0, lists = 0;
+};
+struct FakeHotplug final : HotplugMonitor {
+    explicit FakeHotplug(FakeBus& b) : bus(b) {}
+    bool wait_for_arrival(double timeout_s) override {
+        ++bus.waits;
+        REQUIRE(timeout_s > 0);
+        if (bus.now < bus.arrives_at && bus.now + timeout_s >= bus.arrives_at) {
+            bus.now = bus.arrives_at;
+            return true;
+        }
+        bus.now += timeout_s;
+        return false;
+    }
+    FakeBus& bus;
+};
+struct BusEnumerator final : PortEnumerator {
+    explicit BusEnumerator(FakeBus& b) : bus(b) {}
+    std::vector<PortInfo> list() override {
+        ++bus.lists;
+        std::vector<PortInfo> v;
+        if (bus.now >= bus.arrives_at + bus.tty_delay) v.push_back(ebb_port("/dev/ttyACM0"));
+        return v;
+    }
+    FakeBus& bus;
+};
+}  // namespace
+
+TEST_CASE("with hot-plug, waiting lists the ports when a board arrives, polls while its tty appears, and is bounded", "[ports][hotplug]") {
+    auto is_ebb = [](const PortInfo& p) { return p.kind == "ebb"; };
+    FakeBus bus;
+    bus.arrives_at = 7.3;
+    FakeHotplug hp(bus);
+    BusEnumerator e(bus);
+    DeviceWait w;
+    w.timeout_s = 30;
+    w.hotplug = &hp;
+    w.now = [&] { return bus.now; };
+    w.sleep = [&](double dt) { bus.now += dt; };
+    const auto found = wait_for_device(e, is_ebb, w);
+    REQUIRE(found);
+    CHECK(found->path == "/dev/ttyACM0");
+    // Found within one polling interval of the tty node appearing, not at the next 2 s rescan.
+    CHECK(bus.now >= 7.9);
+    CHECK(bus.now <= 7.9 + w.interval_s + 1e-9);
+    // Between arrivals it waited on the bus (rescan every 2 s), not by polling every 0.25 s.
+    CHECK(bus.waits == 4);
+    CHECK(bus.lists == 4 + 4);  // before each wait, then at 7.3, 7.55, 7.8, 8.05
+
+    // No board: gives up at the timeout, every wait within it.
+    FakeBus none;
+    FakeHotplug hp2(none);
+    BusEnumerator e2(none);
+    w.hotplug = &hp2;
+    w.timeout_s = 5;
+    w.now = [&] { return none.now; };
+    w.sleep = [&](double dt) { none.now += dt; };
+    CHECK_FALSE(wait_for_device(e2, is_ebb, w));
+    CHECK(none.now == Approx(5));
+    CHECK(none.waits == 3);  // 2 + 2 + 1 s
+
+    // Without hot-plug the same wait polls.
+    FakeBus polled;
+    polled.arrives_at = 1.0;
+    BusEnumerator e3(polled);
+    w.hotplug = nullptr;
+    w.timeout_s = 10;
+    w.now = [&] { return polled.now; };
+    w.sleep = [&](double dt) { polled.now += dt; };
+    REQUIRE(wait_for_device(e3, is_ebb, w));
+    CHECK(polled.waits == 0);
+    CHECK(polled.now == Approx(1.75));  // the first 0.25 s tick after 1.6 s
+}
+
+TEST_CASE("libusb hot-plug opens where libusb has it, and an empty bus only times out", "[ports][hotplug]") {
+    auto hp = open_usb_hotplug();
+    if (!hp) {
+        WARN("libusb has no hot-plug here (or no USB at all): ductus polls");
+        return;
+    }
+    const auto t0 = std::chrono::steady_clock::now();
+    const bool arrived = hp->wait_for_arrival(0.2);
+    const double waited = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    CHECK_FALSE(arrived);  // nothing is plugged in inside the sandbox
+    CHECK(waited < 5.0);   // bounded (a generous bound: this is not a timing test)
 }

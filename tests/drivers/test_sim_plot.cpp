@@ -13,21 +13,13 @@
 #include "ductus/sim/machine_config.hpp"
 #include "ductus/sim/sim_grbl.hpp"
 #include "support/run_command.hpp"
+#include "support/sim_adapter.hpp"
 
 using namespace ductus;
 using namespace ductus::drivers;
+using ductus::test::SimAdapter;
 
 namespace {
-
-struct SimAdapter : LoopbackDevice {
-    explicit SimAdapter(sim::Device& d) : dev(d) {}
-    void receive(std::string_view b) override { dev.receive(b); }
-    std::string advance(double dt) override {
-        dev.advance_to(dev.now() + dt);
-        return dev.take_output();
-    }
-    sim::Device& dev;
-};
 
 /// Steady drawing: 0.5 mm segments along a gentle curve at a constant feed.
 std::vector<std::string> steady_program(int segments, double feed_mm_min, double* drawing_s) {

@@ -1,6 +1,7 @@
-// ductus plot IN --machine M --port PORT|auto|sim:grbl|sim:ebb [--resume JOURNAL]: stream a program
-// to a device with a live progress bar, feed hold on Ctrl-C, a safe stop on SIGTERM, and a journal
-// for resuming after a disconnect or a crash.
+// ductus plot IN --machine M --port PORT|auto|sim:grbl|sim:ebb|sim:arm [--resume JOURNAL]: stream a
+// program to a device with a live progress bar, feed hold on Ctrl-C, a safe stop on SIGTERM, and a
+// journal for resuming after a disconnect or a crash. Arms (set-point machines) are streamed over
+// the framed protocol.
 #include <poll.h>
 #include <unistd.h>
 
@@ -14,18 +15,17 @@
 #include <nlohmann/json.hpp>
 
 #include "command.hpp"
-#include "ductus/drivers/discovery.hpp"
+#include "connect.hpp"
 #include "ductus/drivers/ebb_plot.hpp"
 #include "ductus/drivers/grbl_plot.hpp"
-#include "ductus/drivers/loopback.hpp"
+#include "ductus/drivers/setpoint_plot.hpp"
 #include "ductus/motion/machine.hpp"
-#include "ductus/sim/machine_config.hpp"
-#include "ductus/sim/sim_ebb.hpp"
+#include "ductus/sim/motion_log.hpp"
+#include "ductus/sim/sim_arm.hpp"
 #include "ductus/sim/sim_grbl.hpp"
 #include "io.hpp"
 #include "motion_cli.hpp"
 #include "plot_program.hpp"
-#include "sim_link.hpp"
 
 namespace ductus::cli {
 namespace {
@@ -53,74 +53,6 @@ struct PlotOptions {
     double connect_timeout_s = 10.0;
     LayoutFlags layout;
 };
-
-/// Where the program goes: a transport and the clock it runs on (virtual for the simulators).
-struct Connection {
-    std::unique_ptr<sim::Device> device;
-    std::unique_ptr<SimLoopbackDevice> adapter;
-    std::unique_ptr<drivers::VirtualClock> virtual_clock;
-    drivers::SteadyClock steady;
-    std::unique_ptr<drivers::Transport> transport;
-    std::string name;
-    [[nodiscard]] const drivers::Clock& clock() const {
-        return virtual_clock ? static_cast<const drivers::Clock&>(*virtual_clock) : static_cast<const drivers::Clock&>(steady);
-    }
-};
-
-Connection connect(const PlotOptions& o, const motion::MachineProfile& m, const std::string& port) {
-    Connection c;
-    c.name = port;
-    if (port.starts_with("sim:")) {
-        const std::string kind = port.substr(4);
-        if (kind == "grbl") {
-            // The simulated firmware is configured the way the machine profile says the real one is.
-            sim::SimGrblOptions so = sim::grbl_options_for(m);
-            c.device = std::make_unique<sim::SimGrbl>(so);
-        } else if (kind == "ebb") {
-            c.device = std::make_unique<sim::SimEbb>(sim::ebb_options_for(m));
-        } else if (kind == "arm") {
-            throw InputError("--port sim:arm: the set-point arm simulator is not available in this build");
-        } else {
-            throw InputError("--port " + port + ": unknown simulator (sim:grbl, sim:ebb)");
-        }
-        c.adapter = std::make_unique<SimLoopbackDevice>(*c.device);
-        c.virtual_clock = std::make_unique<drivers::VirtualClock>();
-        drivers::LoopbackOptions lo;
-        lo.baud = o.baud;
-        c.transport = std::make_unique<drivers::LoopbackTransport>(*c.adapter, *c.virtual_clock, lo);
-        return c;
-    }
-    std::string path = port;
-    if (port == "auto") {
-        drivers::SerialPortEnumerator e;
-        static constexpr std::string_view ebb[] = {"ebb"};
-        static constexpr std::string_view grbl[] = {"arduino", "usb-serial"};
-        const std::span<const std::string_view> kinds = m.dialect == motion::Dialect::ebb ? std::span<const std::string_view>(ebb)
-                                                                                          : std::span<const std::string_view>(grbl);
-        auto accept = [&](const drivers::PortInfo& p) {
-            for (auto k : kinds) {
-                if (p.kind == k) return true;
-            }
-            return false;
-        };
-        auto found = drivers::wait_for_device(e, accept, std::max(0.0, o.wait_for_device));
-        if (!found) {
-            throw WorkError(std::string("--port auto: no ") + (m.dialect == motion::Dialect::ebb ? "EiBotBoard" : "Arduino or USB-serial board") +
-                            " found (see ductus ports; --wait-for-device SECONDS waits for one to be plugged in)");
-        }
-        path = found->path;
-        std::cerr << "ductus: using " << path << " (" << found->kind_name << ")\n";
-    } else if (o.wait_for_device > 0 && !port.starts_with("tcp://")) {
-        drivers::SerialPortEnumerator e;
-        if (::access(port.c_str(), F_OK) != 0 &&
-            !drivers::wait_for_device(e, [&](const drivers::PortInfo& p) { return p.path == port || ::access(port.c_str(), F_OK) == 0; }, o.wait_for_device)) {
-            throw WorkError("--wait-for-device: " + port + " did not appear within " + std::to_string(static_cast<int>(o.wait_for_device)) + " s");
-        }
-    }
-    c.name = path;
-    c.transport = drivers::open_transport(path, o.baud);
-    return c;
-}
 
 std::vector<std::string> settings_warnings(const motion::MachineProfile& m, const link::GrblSettings& s) {
     std::vector<std::string> w;
@@ -173,10 +105,20 @@ void run_plot(const PlotOptions& o) {
     }
     motion::MachineProfile m = motion::load_machine(machine_name);
     if (o.resume.empty() && o.input.empty()) throw InputError("plot: an input file (or --resume JOURNAL) is required");
-    const std::string journal_path = !o.resume.empty() ? o.resume : !o.journal.empty() ? o.journal
+    std::string journal_path = !o.resume.empty() ? o.resume : !o.journal.empty() ? o.journal
                                      : (o.input.empty() || o.input == "-") ? std::string() : o.input + ".journal";
-    Connection c = connect(o, m, port);
-    if (o.adopt_settings && o.resume.empty() && m.dialect != motion::Dialect::ebb) {
+    if (journal && program.protocol == "setpoints" && !journal->state.done) {
+        // The framed protocol acknowledges receipt, not execution: after a disconnect the arm may have
+        // dropped set-points it had acknowledged, so a resume could not promise each exactly once.
+        throw InputError("--resume: set-point (arm) plots cannot be resumed: the framed protocol acknowledges receipt, "
+                         "not execution; plot again from the start");
+    }
+    ConnectOptions co;
+    co.baud = o.baud;
+    co.wait_for_device = o.wait_for_device;
+    const std::unique_ptr<Connection> conn = connect_device(port, m, co);
+    Connection& c = *conn;
+    if (o.adopt_settings && o.resume.empty() && m.dialect != motion::Dialect::ebb && m.dialect != motion::Dialect::setpoints) {
         // Plan with the firmware's own limits: read $$ first, then compile.
         if (m.kinematics.kind != motion::KinematicsKind::cartesian) {
             throw InputError("--adopt-settings: GRBL's $110/$120 are per motor; only cartesian machines can adopt them");
@@ -231,14 +173,26 @@ void run_plot(const PlotOptions& o) {
     drivers::JournalHeader header;
     header.protocol = program.protocol;
     header.machine = machine_name;
-    header.port = c.name.starts_with("sim:") ? std::string() : c.name;
+    header.port = c.simulated() ? std::string() : c.name;
     header.source = o.input;
     header.estimated_s = program.estimated_s;
     header.lines = program.lines;
     header.planned_end_s = program.planned_end_s;
 
     drivers::PlotResult r;
-    if (program.protocol == "ebb") {
+    nlohmann::json link_json;
+    if (program.protocol == "setpoints") {
+        drivers::SetpointPlotJob job;
+        job.lines = program.lines;
+        job.estimated_s = program.estimated_s;
+        job.reply_timeout_s = o.timeout_s;
+        // No journal: a resume could not promise each set-point exactly once (see above).
+        journal_path.clear();
+        const drivers::SetpointPlotResult sr = drivers::plot_setpoints(*c.transport, c.clock(), job, hooks);
+        r = sr;
+        link_json = {{"frames_sent", sr.link.frames_sent}, {"retransmissions", sr.link.retransmissions},
+                     {"naks", sr.link.naks}, {"bad_frames", sr.link.bad_frames}};
+    } else if (program.protocol == "ebb") {
         drivers::EbbPlotJob job;
         job.lines = program.lines;
         job.planned_end_s = program.planned_end_s;
@@ -248,7 +202,7 @@ void run_plot(const PlotOptions& o) {
         job.options.continue_on_error = o.continue_on_error;
         job.journal_path = journal_path;
         job.header = header;
-        if (journal) throw InputError("--resume: resuming EBB plots is not supported yet");
+        job.resume = journal;
         r = drivers::plot_ebb(*c.transport, c.clock(), job, hooks);
     } else {
         drivers::GrblPlotJob job;
@@ -276,6 +230,17 @@ void run_plot(const PlotOptions& o) {
                             {"max_in_flight_bytes", r.max_in_flight}, {"resumed_at_line", r.resumed_at + 1},
                             {"journal", journal_path},    {"warnings", r.warnings}};
         if (!r.failure.empty()) j["failure"] = r.failure;
+        if (!link_json.is_null()) j["link"] = link_json;
+        if (auto* a = dynamic_cast<sim::SimArm*>(c.device.get())) {
+            // What the arm executed: every set-point once, in order, is what the framed link promises.
+            const auto& h = a->core().history();
+            bool in_order = true;
+            for (std::size_t i = 0; i < h.size(); ++i) in_order = in_order && h[i].second.seq == i;
+            auto* fp = dynamic_cast<sim::ArmFramedProtocol*>(&a->protocol());
+            j["sim"] = {{"executed", a->core().executed()}, {"in_order", in_order},
+                        {"duplicates", fp ? fp->duplicates() : 0}, {"refused", fp ? fp->refused() : 0},
+                        {"executed_s", h.empty() ? 0.0 : h.back().first - h.front().first}};
+        }
         if (auto* g = dynamic_cast<sim::SimGrbl*>(c.device.get())) {
             // Planner occupancy while the machine was moving (the link keeps the look-ahead fed).
             const auto& occ = g->planner_occupancy();
@@ -307,7 +272,7 @@ void setup_plot(CLI::App& root) {
     CLI::App* cmd = root.add_subcommand("plot", "Stream a program (or a drawing, compiled first) to a plotter, with pause, resume and a crash-safe journal");
     cmd->add_option("input", o->input, "G-code (.gcode/.nc/.ngc), EBB commands (.ebb), or a drawing to compile");
     cmd->add_option("-m,--machine", o->machine, "Machine preset or profile JSON")->capture_default_str();
-    cmd->add_option("-p,--port", o->port, "Serial port, pty, tcp://host:port, auto, sim:grbl or sim:ebb")->capture_default_str();
+    cmd->add_option("-p,--port", o->port, "Serial port, pty, tcp://host:port, auto, sim:grbl, sim:ebb or sim:arm")->capture_default_str();
     cmd->add_option("--baud", o->baud, "Baud rate (also the simulated line's rate)")->capture_default_str();
     cmd->add_option("--resume", o->resume, "Continue the plot recorded in this journal");
     cmd->add_option("--journal", o->journal, "Journal file (default: INPUT.journal)");

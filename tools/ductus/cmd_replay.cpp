@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "command.hpp"
+#include "connect.hpp"
 #include "ductus/drivers/ebb_plot.hpp"
 #include "ductus/drivers/grbl_plot.hpp"
 #include "ductus/drivers/loopback.hpp"
@@ -28,7 +29,7 @@
 #include "ductus/sim/sim_grbl.hpp"
 #include "io.hpp"
 #include "motion_cli.hpp"
-#include "sim_link.hpp"
+#include "plot_program.hpp"
 
 namespace ductus::cli {
 namespace {
@@ -80,36 +81,6 @@ TimedTake time_take(const Trace& take, const ReplayOptions& o) {
     }
     out.trajectory = sample_plan(plan, o.rate_hz);
     return out;
-}
-
-/// A simulator behind the drivers' loopback, configured like the machine profile's real firmware.
-struct SimConnection {
-    std::unique_ptr<sim::Device> device;
-    std::unique_ptr<SimLoopbackDevice> adapter;
-    drivers::VirtualClock clock;
-    std::unique_ptr<drivers::Transport> transport;
-};
-
-std::unique_ptr<SimConnection> connect_sim(const std::string& kind, const motion::MachineProfile& m, double grid_hz, int baud) {
-    auto c = std::make_unique<SimConnection>();
-    if (kind == "grbl") {
-        if (m.dialect == motion::Dialect::ebb) throw InputError("--port sim:grbl: machine '" + m.name + "' speaks EBB; use sim:ebb");
-        sim::SimGrblOptions so = sim::grbl_options_for(m);
-        so.log_rate_hz = grid_hz;
-        c->device = std::make_unique<sim::SimGrbl>(so);
-    } else if (kind == "ebb") {
-        if (m.dialect != motion::Dialect::ebb) throw InputError("--port sim:ebb: machine '" + m.name + "' does not speak EBB; use sim:grbl");
-        sim::SimEbbOptions so = sim::ebb_options_for(m);
-        so.log_rate_hz = grid_hz;
-        c->device = std::make_unique<sim::SimEbb>(so);
-    } else {
-        throw InputError("--port sim:" + kind + ": unknown simulator (sim:grbl, sim:ebb)");
-    }
-    c->adapter = std::make_unique<SimLoopbackDevice>(*c->device);
-    drivers::LoopbackOptions lo;
-    lo.baud = baud;
-    c->transport = std::make_unique<drivers::LoopbackTransport>(*c->adapter, c->clock, lo);
-    return c;
 }
 
 /// The simulator's log as a trajectory on the program clock: aligned so that the first pen-down
@@ -214,20 +185,12 @@ void run_replay(const ReplayOptions& o) {
         ends.push_back(c.start_s + c.duration_s);
     }
 
-    std::unique_ptr<SimConnection> sim_conn;
-    drivers::SteadyClock steady;
-    std::unique_ptr<drivers::Transport> real;
-    drivers::Transport* transport = nullptr;
-    const drivers::Clock* clock = nullptr;
-    if (o.port.starts_with("sim:")) {
-        sim_conn = connect_sim(o.port.substr(4), m, o.grid_hz, o.baud);
-        transport = sim_conn->transport.get();
-        clock = &sim_conn->clock;
-    } else {
-        real = drivers::open_transport(o.port, o.baud);
-        transport = real.get();
-        clock = &steady;
-    }
+    ConnectOptions conn_options;
+    conn_options.baud = o.baud;
+    conn_options.sim_log_rate_hz = o.grid_hz;  // the log is the executed trajectory, on the fidelity grid
+    const std::unique_ptr<Connection> conn = connect_device(o.port, m, conn_options);
+    drivers::Transport* transport = conn->transport.get();
+    const drivers::Clock* clock = &conn->clock();
 
     g_replay_signal.store(0);
     std::signal(SIGINT, ductus_replay_on_signal);
@@ -253,9 +216,7 @@ void run_replay(const ReplayOptions& o) {
         job.planned_end_s = ends;
         job.estimated_s = program.duration();
         job.options.reply_timeout_s = o.timeout_s;
-        char park[80];
-        std::snprintf(park, sizeof park, "G0 X%.3f Y%.3f", m.home.x, m.home.y);
-        job.stop_lines = {m.pen.kind == motion::PenKind::z_axis ? "G0 Z" + std::to_string(m.pen.up) : std::string("M5"), park};
+        job.stop_lines = grbl_stop_lines(m);  // the pen lifted the way this machine lifts it (servo S value, Z or M5)
         r = drivers::plot_grbl(*transport, *clock, job, hooks);
     }
     bar.finish();
@@ -278,13 +239,13 @@ void run_replay(const ReplayOptions& o) {
                         {"duration_s", r.duration_s},
                         {"completed", r.completed}};
     if (!std::isnan(timed.snr_t_db)) j["snr_t_db"] = timed.snr_t_db;
-    if (sim_conn && r.completed) {
+    if (conn->simulated() && r.completed) {
         // Fidelity of what the simulator executed against the plan (= the timed take after layout
         // and the uniform time scale), DESIGN §6.
         const motion::MachineTimeline planned = motion::plan_timeline(timed.trajectory, m, co, o.grid_hz);
         const sim::MotionLog* log = nullptr;
-        if (auto* g = dynamic_cast<sim::SimGrbl*>(sim_conn->device.get())) log = &g->log();
-        if (auto* e = dynamic_cast<sim::SimEbb*>(sim_conn->device.get())) log = &e->log();
+        if (auto* g = dynamic_cast<sim::SimGrbl*>(conn->device.get())) log = &g->log();
+        if (auto* e = dynamic_cast<sim::SimEbb*>(conn->device.get())) log = &e->log();
         if (log) {
             const Trajectory executed = executed_on_program_clock(*log, planned.trajectory);
             const sim::Fidelity f = sim::compare(planned.trajectory, executed, o.grid_hz);

@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <sstream>
 
+#include "ductus/drivers/setpoint_plot.hpp"
 #include "ductus/firmware_link/gcode_state.hpp"
 #include "ductus/planner/errors.hpp"
 #include "io.hpp"
@@ -71,15 +72,18 @@ PlotProgram load_plot_program(const std::string& path, const motion::MachineProf
     // A drawing: compile it for the machine; every command then carries its planned time.
     const Trajectory input = load_timed_input(path, 1000.0);
     const motion::OutputFormat format = motion::native_format(m);
-    if (format == motion::OutputFormat::setpoints) {
-        throw InputError("--machine " + m.name + ": set-point machines are not streamed by ductus plot yet");
-    }
     const motion::Program program = motion::compile(input, m, format, compile_options);
-    p.protocol = format == motion::OutputFormat::ebb ? "ebb" : "grbl";
+    p.protocol = format == motion::OutputFormat::ebb ? "ebb" : format == motion::OutputFormat::setpoints ? "setpoints" : "grbl";
     for (const auto& c : program.commands) {
-        if (c.text.empty()) continue;
-        p.lines.push_back(c.text);
-        p.planned_end_s.push_back(c.start_s + c.duration_s);
+        const double end = c.start_s + c.duration_s;
+        if (format == motion::OutputFormat::setpoints) {
+            p.lines.push_back(drivers::format_setpoint_line(end, c.joints[0], c.joints[1], c.pen_down));
+        } else if (!c.text.empty()) {
+            p.lines.push_back(c.text);
+        } else {
+            continue;
+        }
+        p.planned_end_s.push_back(end);
     }
     p.estimated_s = program.duration();
     if (p.lines.empty()) throw InputError(path + ": nothing to plot");

@@ -10,14 +10,14 @@
 namespace ductus::cli {
 
 struct PlotProgram {
-    std::string protocol = "grbl";  ///< grbl | ebb
+    std::string protocol = "grbl";  ///< grbl | ebb | setpoints (lines "t,q1,q2,pen", drivers::format_setpoint_line)
     std::vector<std::string> lines;
     std::vector<double> planned_end_s;  ///< per line, on the program clock
     double estimated_s = 0;
 };
 
 /// G-code (.gcode .nc .ngc .g .txt) or EBB (.ebb) as written by `ductus compile`, or any drawing
-/// (compiled for the machine first).
+/// (compiled for the machine first; set-points for arms).
 PlotProgram load_plot_program(const std::string& path, const motion::MachineProfile& m,
                               const motion::CompileOptions& compile_options = {});
 

@@ -3,29 +3,13 @@
 #include <chrono>
 #include <exception>
 
+#include "connect.hpp"
 #include "ductus/drivers/ebb_plot.hpp"
 #include "ductus/drivers/grbl_plot.hpp"
-#include "ductus/drivers/loopback.hpp"
-#include "ductus/drivers/transport.hpp"
 #include "ductus/planner/errors.hpp"
-#include "ductus/sim/machine_config.hpp"
-#include "ductus/sim/sim_ebb.hpp"
-#include "ductus/sim/sim_grbl.hpp"
 #include "plot_program.hpp"
-#include "sim_link.hpp"
 
 namespace ductus::cli {
-namespace {
-
-/// A simulated GRBL configured as the machine profile says the real firmware is (as `ductus plot` does).
-std::unique_ptr<sim::Device> make_sim_grbl(const motion::MachineProfile& m) {
-    sim::SimGrblOptions so = sim::grbl_options_for(m);
-    so.log = false;  // a long session in the studio must not grow without bound
-    return std::make_unique<sim::SimGrbl>(so);
-}
-
-}  // namespace
-
 PlotSession::PlotSession(motion::MachineProfile machine, std::string port, double sim_speed)
     : machine_(std::move(machine)), port_(std::move(port)), sim_speed_(sim_speed) {}
 
@@ -97,12 +81,6 @@ nlohmann::json PlotSession::status() const {
 }
 
 void PlotSession::run(std::vector<std::string> lines, std::vector<double> planned_end, double estimated_s, std::string protocol) {
-    std::unique_ptr<sim::Device> device;
-    std::unique_ptr<SimLoopbackDevice> adapter;
-    drivers::VirtualClock virtual_clock;
-    drivers::SteadyClock steady;
-    std::unique_ptr<drivers::Transport> transport;
-    const bool simulated = port_.starts_with("sim:");
     const auto wall0 = std::chrono::steady_clock::now();
     auto finish = [&](const std::string& state, const std::string& message) {
         std::lock_guard lock(mutex_);
@@ -111,19 +89,12 @@ void PlotSession::run(std::vector<std::string> lines, std::vector<double> planne
         running_ = false;
     };
     try {
-        if (simulated) {
-            const std::string kind = port_.substr(4);
-            if (kind == "grbl") device = make_sim_grbl(machine_);
-            else if (kind == "ebb") device = std::make_unique<sim::SimEbb>(sim::ebb_options_for(machine_));
-            else throw InputError("port " + port_ + ": unknown simulator (sim:grbl, sim:ebb)");
-            adapter = std::make_unique<SimLoopbackDevice>(*device);
-            drivers::LoopbackOptions lo;
-            lo.baud = 115200;
-            transport = std::make_unique<drivers::LoopbackTransport>(*adapter, virtual_clock, lo);
-        } else {
-            transport = drivers::open_transport(port_, 115200);
-        }
-        const drivers::Clock& clock = simulated ? static_cast<const drivers::Clock&>(virtual_clock) : steady;
+        ConnectOptions co;
+        co.sim_log = false;  // a long session in the studio must not grow without bound
+        const std::unique_ptr<Connection> c = connect_device(port_, machine_, co);
+        const bool simulated = c->simulated();
+        const drivers::Clock& clock = c->clock();
+        drivers::Transport& transport = *c->transport;
 
         drivers::PlotHooks hooks;
         bool held = false;
@@ -131,7 +102,7 @@ void PlotSession::run(std::vector<std::string> lines, std::vector<double> planne
             // Keep a simulated device on (scaled) wall time, so progress and pause mean something.
             if (simulated && sim_speed_ > 0) {
                 const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
-                const double ahead = virtual_clock.now() / sim_speed_ - wall;
+                const double ahead = clock.now() / sim_speed_ - wall;
                 if (ahead > 0.002) std::this_thread::sleep_for(std::chrono::duration<double>(std::min(ahead, 0.05)));
             }
             if (abort_requested_.load()) return drivers::Interrupt::terminate;
@@ -183,14 +154,14 @@ void PlotSession::run(std::vector<std::string> lines, std::vector<double> planne
             job.lines = std::move(lines);
             job.planned_end_s = std::move(planned_end);
             job.estimated_s = estimated_s;
-            r = drivers::plot_ebb(*transport, clock, job, hooks);
+            r = drivers::plot_ebb(transport, clock, job, hooks);
         } else {
             drivers::GrblPlotJob job;
             job.lines = std::move(lines);
             job.planned_end_s = std::move(planned_end);
             job.estimated_s = estimated_s;
             job.stop_lines = grbl_stop_lines(machine_);
-            r = drivers::plot_grbl(*transport, clock, job, hooks);
+            r = drivers::plot_grbl(transport, clock, job, hooks);
         }
         {
             std::lock_guard lock(mutex_);

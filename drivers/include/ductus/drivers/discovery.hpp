@@ -3,6 +3,7 @@
 // table of known VID:PID pairs, and waiting for a device to be plugged in (DESIGN §8).
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <optional>
 #include <span>
 #include <string>
@@ -59,8 +60,34 @@ void classify(PortInfo& p);
 /// The first port whose kind is in `kinds` (in order of preference), else nullopt.
 std::optional<PortInfo> choose_port(const std::vector<PortInfo>& ports, std::span<const std::string_view> kinds);
 
-/// Polls the enumerator (every interval_s; works the same with or without libusb hot-plug support) until
-/// `accept` takes a port or `timeout_s` passes. `sleep` is injectable for tests.
+/// Arrivals on the USB bus: wait_for_arrival() blocks until a device is plugged in (true) or
+/// timeout_s passes (false). The seam for tests; open_usb_hotplug() is the real one.
+class HotplugMonitor {
+public:
+    virtual ~HotplugMonitor() = default;
+    virtual bool wait_for_arrival(double timeout_s) = 0;
+};
+
+/// libusb's hot-plug callback (LIBUSB_HOTPLUG_EVENT_DEVICE_ARRIVED, any device) where
+/// libusb_has_capability(LIBUSB_CAP_HAS_HOTPLUG); nullptr where libusb cannot init or has no hot-plug.
+std::unique_ptr<HotplugMonitor> open_usb_hotplug();
+
+struct DeviceWait {
+    double timeout_s = 0;
+    double interval_s = 0.25;     ///< polling period without hot-plug, and while a new device settles
+    double rescan_s = 2.0;        ///< with hot-plug: list the ports at least this often anyway
+    double settle_s = 3.0;        ///< after an arrival, poll at interval_s this long (the tty node follows the USB device)
+    HotplugMonitor* hotplug = nullptr;   ///< nullptr: poll only
+    std::function<void(double)> sleep;   ///< injectable for tests (default: this thread sleeps)
+    std::function<double()> now;         ///< injectable for tests (default: steady clock)
+};
+
+/// Lists the ports until `accept` takes one or the timeout passes (every wait is bounded by it).
+/// With a hot-plug monitor the ports are listed again at once when a USB device arrives, then every
+/// interval_s while it settles, and every rescan_s otherwise; without one, every interval_s.
+std::optional<PortInfo> wait_for_device(PortEnumerator& e, const std::function<bool(const PortInfo&)>& accept, const DeviceWait& w);
+
+/// Polling only (every interval_s), as above. `sleep` is injectable for tests.
 std::optional<PortInfo> wait_for_device(PortEnumerator& e, const std::function<bool(const PortInfo&)>& accept,
                                         double timeout_s, double interval_s = 0.25,
                                         const std::function<void(double)>& sleep = {});

@@ -1,7 +1,8 @@
 #pragma once
-// An EiBotBoard plotting session: EbbSession over a transport, with hold → abort (ES, pen up) and
-// a journal of acknowledged commands. (EBB moves are relative, so a resume needs the QS step
-// position; that is not done yet — see docs/devices.md.)
+// An EiBotBoard plotting session: EbbSession over a transport, with hold → abort (ES, pen up), a
+// journal of acknowledged and written commands, and resume after a disconnect or a crash: the board
+// keeps running its FIFO and its step counters without the host, so once it is idle its QS step
+// position (counted from the CS at the plot's start) and QP pen say which command it executed last.
 #include "ductus/drivers/grbl_plot.hpp"
 #include "ductus/firmware_link/ebb_session.hpp"
 
@@ -14,8 +15,15 @@ struct EbbPlotJob {
     link::EbbOptions options;
     std::string journal_path;
     JournalHeader header;
+    std::optional<Journal> resume;  ///< continue from this journal (appending to journal_path)
     double poll_s = 0.005;
 };
+
+/// What a resume sends before the program's remaining commands: the program's own pen-up command if
+/// the pen is down (or unknown), then its pen-down command if the resume point is drawing. The board
+/// already stands at the resume point (its FIFO ran to the end), so there is no travel.
+std::vector<std::string> ebb_resume_preamble(const std::vector<std::string>& program, const link::EbbState& at,
+                                             std::optional<bool> board_pen_up);
 
 PlotResult plot_ebb(Transport& transport, const Clock& clock, const EbbPlotJob& job, const PlotHooks& hooks = {});
 

@@ -2,8 +2,11 @@
 // EiBotBoard (AxiDraw) session as a transport-free state machine: version check (`V`), commands
 // streamed with a small window so the motion FIFO never runs dry, completion by `QM`, `ES` on abort
 // (DESIGN §7). Commands end in CR; the board answers `OK` (queries answer their data first).
+#include <array>
 #include <cstddef>
+#include <cstdint>
 #include <deque>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -19,7 +22,48 @@ struct EbbOptions {
     double connect_timeout_s = 5.0;
     double reply_timeout_s = 5.0;
     bool continue_on_error = false;
+    /// Keep the commands in doubt after a disconnect (the last acknowledged one and those awaiting
+    /// OK) distinguishable by the board's step counters and pen (QS, QP): a command whose end state
+    /// equals one of theirs waits until they are acknowledged, and a command that changes neither
+    /// (configuration, a dwell) goes alone: sent with nothing in flight, and nothing sent until its
+    /// OK. See ebb_resume_point().
+    bool unique_doubt = true;
+    /// Before the first `V`, send a line that turns whatever a broken link left half-written in the
+    /// board's line buffer into a rejected command (for resuming after a disconnect).
+    bool flush_partial_line = false;
 };
+
+/// What a command does to the board's state: motor steps (m1, m2) and the pen.
+struct EbbEffect {
+    std::array<std::int64_t, 2> steps{};
+    std::optional<bool> pen_up;  ///< SP sets it
+    [[nodiscard]] bool moves() const { return steps[0] != 0 || steps[1] != 0; }
+};
+/// SM, LM, XM (A/B → m1 = A + B, m2 = A − B) and SP; anything else has no effect.
+EbbEffect ebb_command_effect(std::string_view command);
+
+/// The board's state after a command: step counters since the program start and the pen (nullopt
+/// until the program's first SP).
+struct EbbState {
+    std::array<std::int64_t, 2> steps{};
+    std::optional<bool> pen_up;
+    [[nodiscard]] bool matches(const EbbState& o) const {
+        return steps == o.steps && (!pen_up || !o.pen_up || *pen_up == *o.pen_up);
+    }
+};
+/// State after each command of `commands`, starting from `start`.
+std::vector<EbbState> ebb_end_states(const std::vector<std::string>& commands, EbbState start = {});
+
+/// Where to continue after a disconnect: the board executed a prefix of the program (its FIFO runs
+/// on without the host) ending at a command in [acked, sent]: the one whose step counters equal the
+/// board's QS, the pen (QP) deciding between commands that differ only in the pen. Among equal
+/// states (a run of commands that change nothing) the first is taken, so at most such a command is
+/// sent again, never a move. Returns the index of the last executed
+/// command (−1: none), or nullopt when no command in doubt matches (the board was reset or moved).
+std::optional<long> ebb_resume_point(const std::vector<EbbState>& end_states, long acked, long sent, const EbbState& board);
+
+/// "QS" data line "m1,m2" → steps; nullopt when it is not one.
+std::optional<std::array<std::int64_t, 2>> parse_ebb_qs(std::string_view line);
 
 enum class EbbPhase { Connecting, Streaming, Draining, Done, Failed };
 
@@ -45,6 +89,10 @@ public:
     [[nodiscard]] std::size_t lines_acked() const { return acked_; }
     [[nodiscard]] std::size_t errors() const { return errors_; }
     [[nodiscard]] long last_acked_index() const { return last_acked_index_; }
+    /// Highest program index written so far (−1: none).
+    [[nodiscard]] long last_sent_index() const { return last_sent_index_; }
+    /// Data lines (not OK, not errors) that answered queries among the commands, e.g. QS, QP.
+    [[nodiscard]] const std::vector<std::string>& query_data() const { return data_; }
 
 private:
     void handle_line(std::string_view line);
@@ -58,10 +106,17 @@ private:
         std::string text;
         long index;
         bool query;  // QM: answered with data only
+        std::size_t slot;  // position in commands_ (for the end state)
     };
+    [[nodiscard]] bool may_send(std::size_t slot) const;
     std::deque<Pending> pending_;
     std::size_t cursor_ = 0, sent_ = 0, acked_ = 0, errors_ = 0;
-    long last_acked_index_ = -1;
+    long last_acked_index_ = -1, last_sent_index_ = -1;
+    std::vector<EbbState> states_;     // end state per command
+    std::vector<bool> effect_;         // command changes steps or pen
+    std::optional<std::size_t> acked_slot_;
+    std::vector<std::string> data_;
+    bool flushed_ = false;
     double started_, last_rx_, last_poll_ = -1e9, last_v_ = -1e9;
     bool aborting_ = false;
 };
