@@ -60,7 +60,12 @@ SetpointPlotResult plot_setpoints(Transport& t, const Clock& clock, const Setpoi
         return journal ? what + "; progress is kept in " + journal->path() : what;
     };
 
-    link::SetpointLinkHost host(job.link);
+    link::SetpointLinkOptions lo = job.link;
+    if (job.wire_bytes_per_s > 0) {
+        const double window_s = static_cast<double>(lo.window) * (DL_FRAME_OVERHEAD + 11 + 2 * 4) / job.wire_bytes_per_s;
+        lo.retransmit_timeout_s = std::max(lo.retransmit_timeout_s, 2.0 * window_s);
+    }
+    link::SetpointLinkHost host(lo);
     const double t0 = clock.now();
     double last_rx = t0, first_ack = -1, last_progress = -1e9;
     std::size_t enqueued = 0;

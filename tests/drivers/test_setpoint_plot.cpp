@@ -52,7 +52,7 @@ TEST_CASE("an arm plot over the framed link executes every set-point once, in or
         if (faults) {
             fo.drop_rate = 0.01 / 27;     // ≈ 1 % of frames
             fo.corrupt_rate = 0.01 / 27;  // ≈ 1 % of frames
-            fo.duplicate_rate = 0.001;
+            fo.duplicate_rate = 0.01 / 27;  // ≈ 1 % of frames (each way)
             fo.delay_rate = 0.0005;
         }
         sim::FaultyDevice faulty(arm, fo);
@@ -62,6 +62,7 @@ TEST_CASE("an arm plot over the framed link executes every set-point once, in or
         SetpointPlotJob job;
         job.lines = arm_program(1200, 200.0);
         job.estimated_s = 1199 / 200.0;
+        job.wire_bytes_per_s = 11520;
         std::size_t progress_calls = 0;
         PlotHooks hooks;
         hooks.progress = [&](const PlotProgress& p) {

@@ -186,6 +186,7 @@ void run_plot(const PlotOptions& o) {
         job.lines = program.lines;
         job.estimated_s = program.estimated_s;
         job.reply_timeout_s = o.timeout_s;
+        job.wire_bytes_per_s = o.baud / 10.0;
         // No journal: a resume could not promise each set-point exactly once (see above).
         journal_path.clear();
         const drivers::SetpointPlotResult sr = drivers::plot_setpoints(*c.transport, c.clock(), job, hooks);

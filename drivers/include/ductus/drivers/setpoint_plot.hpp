@@ -23,7 +23,11 @@ struct SetpointPlotJob {
     std::vector<std::string> lines;     ///< set-points, format_setpoint_line()
     double estimated_s = 0;
     link::SetpointLinkOptions link;
-    double lead_s = 0.25;               ///< send each set-point this long before its time stamp
+    /// Bytes per second the line carries (baud / 10; 0 = unknown). The retransmit timeout is kept at
+    /// least twice the time a full window takes on the wire, so a slow line is not mistaken for a loss
+    /// (spurious go-back-N rewinds would only add to the backlog).
+    double wire_bytes_per_s = 0;
+    double lead_s = 0.5;                ///< send each set-point this long before its time stamp
     double start_delay_s = 0.05;        ///< the device starts its program clock this long after the first set-point
     double reply_timeout_s = 5.0;       ///< frames un-acknowledged and nothing received this long → LinkTimeout
     double poll_s = 0.002;
