@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <memory>
 
 namespace ductus::drivers {
@@ -111,19 +112,44 @@ PlotResult plot_ebb(Transport& t, const Clock& clock, const EbbPlotJob& job, con
             if (!qs) throw WorkError("the EiBotBoard did not report its step position (QS)");
             const auto states = link::ebb_end_states(job.lines);
             const Journal& j = *job.resume;
-            const auto k = link::ebb_resume_point(states, j.state.acked, j.state.sent, {*qs, pen_up});
-            if (!k) {
-                throw WorkError("cannot tell how far the EiBotBoard got: its step position " + std::to_string((*qs)[0]) + "," +
-                                std::to_string((*qs)[1]) + " is the end of none of program commands " +
-                                std::to_string(j.state.acked + 2) + "…" + std::to_string(j.state.sent + 1) +
-                                " that were in flight. Was it power-cycled, or its motors moved by hand? The journal is kept.");
-            }
-            first = *k + 1;
-            // From here the resume point is certain: record it, so an interrupted resume starts from it.
-            if (journal) journal->progress(*k, *k);
-            const link::EbbState at = *k >= 0 ? states[static_cast<std::size_t>(*k)] : link::EbbState{};
-            if (static_cast<std::size_t>(first) < job.lines.size()) {
-                for (auto& l : ebb_resume_preamble(job.lines, at, pen_up)) lines.push_back({std::move(l), -1});
+            if (j.state.stopped) {
+                // After an emergency stop: the board stands where ES left it, maybe inside a move.
+                const auto& stop = *j.state.stopped;
+                const std::array<std::int64_t, 2> at_stop{std::llround(stop.position.x), std::llround(stop.position.y)};
+                if (*qs != at_stop) {
+                    throw WorkError("the EiBotBoard's step position " + std::to_string((*qs)[0]) + "," + std::to_string((*qs)[1]) +
+                                    " is not where the stop left it (" + std::to_string(at_stop[0]) + "," + std::to_string(at_stop[1]) +
+                                    "): were its motors moved by hand or was it power-cycled? The journal is kept.");
+                }
+                const long line = static_cast<long>(stop.line);
+                const link::EbbState before = line > 0 ? states[static_cast<std::size_t>(line - 1)] : link::EbbState{};
+                first = stop.mid_line ? line + 1 : line;
+                if (journal) journal->progress(first - 1, first - 1);
+                if (static_cast<std::size_t>(line) < job.lines.size()) {
+                    for (auto& l : ebb_resume_preamble(job.lines, before, pen_up)) lines.push_back({std::move(l), -1});
+                    if (stop.mid_line) {
+                        // Finish the move ES cut, at its own speed, rather than redraw or skip it.
+                        const auto cut = link::ebb_locate_cut(states, line, line, *qs);
+                        const std::string rest = link::ebb_finish_move(job.lines[static_cast<std::size_t>(line)], cut ? cut->fraction : 0.0, *qs,
+                                                                       states[static_cast<std::size_t>(line)].steps);
+                        if (!rest.empty()) lines.push_back({rest, -1});
+                    }
+                }
+            } else {
+                const auto k = link::ebb_resume_point(states, j.state.acked, j.state.sent, {*qs, pen_up});
+                if (!k) {
+                    throw WorkError("cannot tell how far the EiBotBoard got: its step position " + std::to_string((*qs)[0]) + "," +
+                                    std::to_string((*qs)[1]) + " is the end of none of program commands " +
+                                    std::to_string(j.state.acked + 2) + "…" + std::to_string(j.state.sent + 1) +
+                                    " that were in flight. Was it power-cycled, or its motors moved by hand? The journal is kept.");
+                }
+                first = *k + 1;
+                // From here the resume point is certain: record it, so an interrupted resume starts from it.
+                if (journal) journal->progress(*k, *k);
+                const link::EbbState at = *k >= 0 ? states[static_cast<std::size_t>(*k)] : link::EbbState{};
+                if (static_cast<std::size_t>(first) < job.lines.size()) {
+                    for (auto& l : ebb_resume_preamble(job.lines, at, pen_up)) lines.push_back({std::move(l), -1});
+                }
             }
         } else {
             if (!job.journal_path.empty()) journal = std::make_unique<JournalWriter>(job.journal_path, job.header);
@@ -162,6 +188,25 @@ PlotResult plot_ebb(Transport& t, const Clock& clock, const EbbPlotJob& job, con
         throw TransportClosed(with_journal(e.what(), journal.get()));
     } catch (const link::LinkTimeout& e) {
         throw link::LinkTimeout(with_journal(e.what(), journal.get()));
+    }
+    if (aborted && s.phase() == link::EbbPhase::Done) {
+        // Where ES left the board, so that --resume can finish the cut move and go on.
+        try {
+            const link::EbbSession q = runner.query({{"QS", -1}}, false);
+            for (const auto& d : q.query_data()) {
+                const auto qs = link::parse_ebb_qs(d);
+                if (!qs) continue;
+                const auto states = link::ebb_end_states(job.lines);
+                const long hi = std::max(base, s.last_sent_index());
+                const long lo = std::max(std::max(0L, base + 1), std::max(base, s.last_acked_index()) - 8);
+                if (const auto cut = link::ebb_locate_cut(states, lo, hi, *qs); cut && journal) {
+                    journal->stopped({cut->line, cut->mid, {static_cast<double>((*qs)[0]), static_cast<double>((*qs)[1]), 0.0}});
+                }
+                break;
+            }
+        } catch (const WorkError&) {
+            // The board went away after the stop: the journal keeps the last progress.
+        }
     }
     result.lines_sent = s.lines_sent();
     result.ok = s.lines_acked();

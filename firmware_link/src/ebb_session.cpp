@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <charconv>
+#include <cmath>
 #include <cctype>
 
 namespace ductus::link {
@@ -102,6 +103,40 @@ std::optional<long> ebb_resume_point(const std::vector<EbbState>& end_states, lo
     // The pen tells apart commands that differ only in the pen (an SP in doubt); a lone candidate
     // is taken on its steps (an interrupted resume may have left the pen lifted).
     return by_both ? by_both : by_steps;
+}
+
+std::optional<EbbCut> ebb_locate_cut(const std::vector<EbbState>& end_states, long lo, long hi, const std::array<std::int64_t, 2>& qs) {
+    const long last = std::min(hi, static_cast<long>(end_states.size()) - 1);
+    for (long k = std::max(0L, lo); k <= last; ++k) {
+        const auto& a = k == 0 ? EbbState{}.steps : end_states[static_cast<std::size_t>(k - 1)].steps;
+        const auto& b = end_states[static_cast<std::size_t>(k)].steps;
+        if (qs == a) return EbbCut{static_cast<std::size_t>(k), false, 0.0};
+        const double d0 = static_cast<double>(b[0] - a[0]), d1 = static_cast<double>(b[1] - a[1]);
+        const double len2 = d0 * d0 + d1 * d1;
+        if (len2 == 0) continue;
+        const double f = (static_cast<double>(qs[0] - a[0]) * d0 + static_cast<double>(qs[1] - a[1]) * d1) / len2;
+        if (f < 0 || f > 1) continue;
+        // The board counts whole steps on each axis: within a step of the line.
+        if (std::abs(static_cast<double>(a[0]) + f * d0 - static_cast<double>(qs[0])) > 1.0 + 1e-9 ||
+            std::abs(static_cast<double>(a[1]) + f * d1 - static_cast<double>(qs[1])) > 1.0 + 1e-9)
+            continue;
+        if (qs == b) return EbbCut{static_cast<std::size_t>(k + 1), false, 0.0};
+        return EbbCut{static_cast<std::size_t>(k), true, f};
+    }
+    return std::nullopt;
+}
+
+std::string ebb_finish_move(std::string_view command, double fraction, const std::array<std::int64_t, 2>& qs,
+                            const std::array<std::int64_t, 2>& to) {
+    const std::int64_t d0 = to[0] - qs[0], d1 = to[1] - qs[1];
+    if (d0 == 0 && d1 == 0) return {};
+    std::string name;
+    const std::vector<std::int64_t> a = fields(command, name);
+    // SM: its milliseconds; LM and XM are finished at constant speed over their share of a 25 k steps/s move.
+    double ms = name == "SM" && !a.empty() ? static_cast<double>(a[0]) * (1.0 - fraction) : 0.0;
+    const double floor_ms = static_cast<double>(std::max(std::llabs(d0), std::llabs(d1))) / 25.0;  // ≤ 25 000 steps/s
+    ms = std::max({1.0, floor_ms, ms});
+    return "SM," + std::to_string(static_cast<long long>(std::ceil(ms))) + "," + std::to_string(d0) + "," + std::to_string(d1);
 }
 
 std::optional<std::array<std::int64_t, 2>> parse_ebb_qs(std::string_view line) {

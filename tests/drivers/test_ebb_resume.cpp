@@ -228,3 +228,71 @@ TEST_CASE("25 seeded disconnects at random bytes, each resumed from the journal:
                         << " set-up/dwell command(s) sent twice");
     CHECK(disconnects >= 25);
 }
+
+TEST_CASE("an EBB plot stopped by ES in mid-move resumes by finishing that move: steps exact, nothing redrawn", "[ebb][resume]") {
+    test::TempDir dir;
+    int mid_moves = 0;
+    for (unsigned seed = 1; seed <= 12; ++seed) {
+        auto program = random_ebb_program(100 + seed, 5);
+        // While the host streams, the FIFO is full and ES waits behind the blocked move, so it stops
+        // at a move boundary; only the last moves run with nothing queued behind them. Even seeds
+        // stop inside a long last move (ES cuts it), odd seeds at a random time.
+        program.insert(program.end() - 1, "SM,400,4000,-3000");
+        double total_s = 0;
+        for (const auto& l : program) {
+            const auto c1 = l.find(','), c2 = l.find(',', c1 + 1);
+            if (l.starts_with("SM,")) total_s += std::stod(l.substr(c1 + 1, c2 - c1 - 1)) / 1000.0;  // SM,ms,…
+            if (l.starts_with("SP,")) total_s += std::stod(l.substr(c2 + 1)) / 1000.0;             // SP,v,ms
+        }
+        sim::SimEbb ebb;
+        RecordingEbb dev(ebb);
+        VirtualClock clock;
+        const std::string journal = dir.file("stop" + std::to_string(seed) + ".journal");
+        std::mt19937 rng(seed);
+        const double stop_at = seed % 2 == 0 ? total_s - 0.2 : 0.3 + 0.001 * static_cast<double>(rng() % 2000);
+        EbbPlotJob job;
+        job.lines = program;
+        job.journal_path = journal;
+        job.header.protocol = "ebb";
+        job.header.lines = program;
+        PlotHooks hooks;
+        hooks.interrupt = [&] { return clock.now() > stop_at ? Interrupt::terminate : Interrupt::none; };
+        dev.connect();
+        {
+            LoopbackTransport t(dev, clock, {0.001, 115200.0, {}});
+            const PlotResult r = plot_ebb(t, clock, job, hooks);
+            REQUIRE(r.aborted);
+        }
+        CHECK_FALSE(ebb.pen_down());
+        const Journal j = read_journal(journal);
+        REQUIRE(j.state.stopped);
+        const auto stop = *j.state.stopped;
+        CHECK(std::llround(stop.position.x) == ebb.steps()[0]);
+        CHECK(std::llround(stop.position.y) == ebb.steps()[1]);
+        mid_moves += stop.mid_line;
+        dev.connect();
+        job.resume = j;
+        LoopbackTransport t(dev, clock, {0.001, 115200.0, {}});
+        const PlotResult r = plot_ebb(t, clock, job);
+        REQUIRE(r.completed);
+        INFO("seed " << seed << ", stopped at command " << stop.line + 1 << (stop.mid_line ? " (mid-move)" : ""));
+        CHECK(ebb.steps() == link::ebb_end_states(program).back().steps);
+        // The resume: pen lines, the rest of the cut move, then the program after it, exactly.
+        std::vector<std::string> seg;
+        for (const auto& l : dev.connections[1]) {
+            if (l == "V" || l == "QM" || l == "QS" || l == "QP" || l.find(",X") != std::string::npos) continue;
+            seg.push_back(l);
+        }
+        const std::size_t first = stop.line + (stop.mid_line ? 1 : 0);
+        REQUIRE(seg.size() >= program.size() - first);
+        const std::size_t pre = seg.size() - (program.size() - first);
+        for (std::size_t i = 0; i < pre; ++i) {
+            const bool pen = seg[i].starts_with("SP,");
+            const bool rest = stop.mid_line && i + 1 == pre && seg[i].starts_with("SM,");
+            CHECK((pen || rest));
+        }
+        for (std::size_t i = pre; i < seg.size(); ++i) REQUIRE(seg[i] == program[first + i - pre]);
+    }
+    WARN("EBB ES stops: " << mid_moves << " of 12 inside a move, each finished on resume");
+    CHECK(mid_moves >= 6);
+}

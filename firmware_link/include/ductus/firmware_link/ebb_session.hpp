@@ -62,6 +62,21 @@ std::vector<EbbState> ebb_end_states(const std::vector<std::string>& commands, E
 /// command (−1: none), or nullopt when no command in doubt matches (the board was reset or moved).
 std::optional<long> ebb_resume_point(const std::vector<EbbState>& end_states, long acked, long sent, const EbbState& board);
 
+/// Where an emergency stop (ES) left the board: `line` is the first command not completed; `mid`
+/// when the board stopped inside that move, `fraction` of it done. Searched among commands [lo, hi]
+/// (ES drops the FIFO, so acknowledged commands may not have run); the board's QS must lie on the
+/// move's straight line to within a step. nullopt when it lies on none.
+struct EbbCut {
+    std::size_t line = 0;
+    bool mid = false;
+    double fraction = 0;
+};
+std::optional<EbbCut> ebb_locate_cut(const std::vector<EbbState>& end_states, long lo, long hi, const std::array<std::int64_t, 2>& qs);
+/// The rest of move `command` from the board's position `qs` to its end `to`, at the move's own
+/// speed: "SM,ms,d1,d2" (ms ≥ 1). Empty when nothing is left.
+std::string ebb_finish_move(std::string_view command, double fraction, const std::array<std::int64_t, 2>& qs,
+                            const std::array<std::int64_t, 2>& to);
+
 /// "QS" data line "m1,m2" → steps; nullopt when it is not one.
 std::optional<std::array<std::int64_t, 2>> parse_ebb_qs(std::string_view line);
 
