@@ -11,6 +11,7 @@
 
 #include <chrono>
 #include <fstream>
+#include <thread>
 
 #include <nlohmann/json.hpp>
 
@@ -146,4 +147,25 @@ TEST_CASE("ductus plot on the in-process simulator reports the JSON summary; err
     CHECK(r.exit_code == 2);
     r = test::run_ductus("plot " + gcode + " --port sim:plotter", 30);
     CHECK(r.exit_code == 2);
+}
+
+TEST_CASE("ductus plot --wait-for-device waits for the port to appear, and gives up at the bound", "[cli][plot][ports]") {
+    PtyDevice dev;
+    test::TempDir dir;
+    const auto program = test::random_plot_program(14, 2, 4);
+    const std::string gcode = write_program(dir, program);
+    const std::string link = dir.file("plotter");
+    // The port appears 0.7 s after the plot started waiting for it.
+    std::thread plug([&] {
+        std::this_thread::sleep_for(std::chrono::milliseconds(700));
+        std::filesystem::create_symlink(dev.path(), link);
+    });
+    const auto r = test::run_ductus("plot " + gcode + " --machine grbl-servo --port " + link + " --wait-for-device 20 --json --no-progress", 60);
+    plug.join();
+    INFO(r.err);
+    REQUIRE(r.exit_code == 0);
+    CHECK(nlohmann::json::parse(r.out)["ok"] == program.size());
+    const auto gone = test::run_ductus("plot " + gcode + " --machine grbl-servo --port " + dir.file("absent") + " --wait-for-device 0.5 --no-progress", 30);
+    CHECK(gone.exit_code == 1);
+    CHECK(gone.err.find("did not appear within 0.5 s") != std::string::npos);
 }

@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cstdio>
 #include <iostream>
 #include <span>
 
@@ -45,9 +46,10 @@ std::unique_ptr<sim::Device> make_simulator(const std::string& kind, const motio
 }
 
 std::optional<drivers::PortInfo> wait_for(drivers::PortEnumerator& e, const std::function<bool(const drivers::PortInfo&)>& accept,
-                                          double timeout_s) {
+                                          double timeout_s, double rescan_s) {
     drivers::DeviceWait w;
     w.timeout_s = std::max(0.0, timeout_s);
+    w.rescan_s = rescan_s;
     std::unique_ptr<drivers::HotplugMonitor> hotplug = w.timeout_s > 0 ? drivers::open_usb_hotplug() : nullptr;
     w.hotplug = hotplug.get();
     return drivers::wait_for_device(e, accept, w);
@@ -75,7 +77,7 @@ std::unique_ptr<Connection> connect_device(const std::string& port, const motion
         const bool is_ebb = m.dialect == motion::Dialect::ebb;
         const std::span<const std::string_view> kinds = is_ebb ? std::span<const std::string_view>(ebb) : std::span<const std::string_view>(other);
         const auto found = wait_for(e, [&](const drivers::PortInfo& p) { return std::find(kinds.begin(), kinds.end(), p.kind) != kinds.end(); },
-                                    o.wait_for_device);
+                                    o.wait_for_device, 2.0);
         if (!found) {
             throw WorkError(std::string("--port auto: no ") + (is_ebb ? "EiBotBoard" : "Arduino or USB-serial board") +
                             " found (see ductus ports; --wait-for-device SECONDS waits for one to be plugged in)");
@@ -84,8 +86,12 @@ std::unique_ptr<Connection> connect_device(const std::string& port, const motion
         std::cerr << "ductus: using " << path << " (" << found->kind_name << ")\n";
     } else if (o.wait_for_device > 0 && !port.starts_with("tcp://") && ::access(port.c_str(), F_OK) != 0) {
         drivers::SerialPortEnumerator e;
-        if (!wait_for(e, [&](const drivers::PortInfo& p) { return p.path == port || ::access(port.c_str(), F_OK) == 0; }, o.wait_for_device)) {
-            throw WorkError("--wait-for-device: " + port + " did not appear within " + std::to_string(static_cast<int>(o.wait_for_device)) + " s");
+        // A named path may be a pty or a symlink, which no USB event announces: look again often.
+        if (!wait_for(e, [&](const drivers::PortInfo& p) { return p.path == port || ::access(port.c_str(), F_OK) == 0; },
+                      o.wait_for_device, 0.25)) {
+            char buf[64];
+            std::snprintf(buf, sizeof buf, "%g", o.wait_for_device);
+            throw WorkError("--wait-for-device: " + port + " did not appear within " + buf + " s");
         }
     }
     c->name = path;
