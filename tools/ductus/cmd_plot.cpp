@@ -164,7 +164,8 @@ void run_plot(const PlotOptions& o) {
     };
     hooks.progress = [&](const drivers::PlotProgress& p) {
         char buf[120];
-        std::snprintf(buf, sizeof buf, "%s  %zu/%zu lines  planned ETA %.0f s", p.state.c_str(), p.acked, p.total, p.eta_s);
+        std::snprintf(buf, sizeof buf, "%s  %zu/%zu %s  planned ETA %.0f s", p.state.c_str(), p.acked, p.total,
+                      program.protocol == "setpoints" ? "set-points" : "lines", p.eta_s);
         bar.update(p.fraction, buf);
     };
     hooks.warn = [&](const std::string& w) { std::cerr << "\nductus: warning: " << w << "\n"; };
