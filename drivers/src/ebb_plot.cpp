@@ -99,6 +99,13 @@ PlotResult plot_ebb(Transport& t, const Clock& clock, const EbbPlotJob& job, con
             return result;
         }
         if (resuming) {
+            for (std::size_t i = 0; i < job.lines.size(); ++i) {
+                if (!link::ebb_command_effect(job.lines[i]).counted) {
+                    throw WorkError("cannot resume: program command " + std::to_string(i + 1) + " '" + job.lines[i] +
+                                    "' moves by an amount the command does not state, so the step position cannot be matched "
+                                    "to the program (the journal is kept)");
+                }
+            }
             // The board runs its FIFO to the end without us: wait until it is idle, then ask where it is.
             if (!job.journal_path.empty()) journal = std::make_unique<JournalWriter>(job.journal_path);
             runner.query({}, true);

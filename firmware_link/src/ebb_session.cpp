@@ -73,6 +73,8 @@ EbbEffect ebb_command_effect(std::string_view command) {
         e.steps = {arg(1) + arg(2), arg(1) - arg(2)};
     } else if (name == "SP" && !a.empty()) {
         e.pen_up = a[0] != 0;
+    } else if (name == "HM" || name == "LT" || name == "T3" || name == "L3") {
+        e.counted = false;
     }
     return e;
 }

@@ -126,6 +126,8 @@ TEST_CASE("EBB command effects, end states and the resume point", "[ebb][resume]
     CHECK(link::ebb_command_effect("XM,10,3,1").steps == std::array<std::int64_t, 2>{4, 2});
     CHECK(link::ebb_command_effect("SP,0,150").pen_up == false);
     CHECK_FALSE(link::ebb_command_effect("SC,4,16000").pen_up);
+    CHECK(link::ebb_command_effect("SC,4,16000").counted);
+    CHECK_FALSE(link::ebb_command_effect("HM,3000").counted);
     CHECK(link::parse_ebb_qs("-12,340") == std::array<std::int64_t, 2>{-12, 340});
     CHECK_FALSE(link::parse_ebb_qs("OK"));
     const std::vector<std::string> p = {"EM,1,1", "SP,1,150", "SM,10,5,5", "SP,0,100", "SM,10,5,-5", "SM,10,-5,5", "SP,1,100"};

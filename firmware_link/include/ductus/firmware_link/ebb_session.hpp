@@ -37,9 +37,11 @@ struct EbbOptions {
 struct EbbEffect {
     std::array<std::int64_t, 2> steps{};
     std::optional<bool> pen_up;  ///< SP sets it
+    bool counted = true;         ///< false for moves whose steps the command does not state (HM, LT, T3, L3)
     [[nodiscard]] bool moves() const { return steps[0] != 0 || steps[1] != 0; }
 };
-/// SM, LM, XM (A/B → m1 = A + B, m2 = A − B) and SP; anything else has no effect.
+/// SM, LM, XM (A/B → m1 = A + B, m2 = A − B) and SP; HM, LT, T3 and L3 move by amounts ductus does
+/// not count (counted = false); anything else has no effect.
 EbbEffect ebb_command_effect(std::string_view command);
 
 /// The board's state after a command: step counters since the program start and the pen (nullopt
