@@ -6,6 +6,7 @@
 #include "connect.hpp"
 #include "ductus/drivers/ebb_plot.hpp"
 #include "ductus/drivers/grbl_plot.hpp"
+#include "ductus/drivers/setpoint_plot.hpp"
 #include "ductus/planner/errors.hpp"
 #include "plot_program.hpp"
 
@@ -29,9 +30,11 @@ bool PlotSession::start(const motion::Program& program, std::string& why) {
     if (worker_.joinable()) worker_.join();
     std::vector<std::string> lines;
     std::vector<double> planned_end;
+    const bool arm = program.dialect == motion::Dialect::setpoints;
     for (const auto& c : program.commands) {
-        if (c.text.empty()) continue;
-        lines.push_back(c.text);
+        if (arm) lines.push_back(drivers::format_setpoint_line(c.start_s + c.duration_s, c.joints[0], c.joints[1], c.pen_down));
+        else if (c.text.empty()) continue;
+        else lines.push_back(c.text);
         planned_end.push_back(c.start_s + c.duration_s);
     }
     if (lines.empty()) {
@@ -49,7 +52,7 @@ bool PlotSession::start(const motion::Program& program, std::string& why) {
     message_.clear();
     warnings_.clear();
     ++runs_;
-    const std::string protocol = program.dialect == motion::Dialect::ebb ? "ebb" : "grbl";
+    const std::string protocol = arm ? "setpoints" : program.dialect == motion::Dialect::ebb ? "ebb" : "grbl";
     worker_ = std::thread([this, l = std::move(lines), p = std::move(planned_end), e = program.duration(), protocol]() mutable {
         run(std::move(l), std::move(p), e, protocol);
     });
@@ -106,7 +109,9 @@ void PlotSession::run(std::vector<std::string> lines, std::vector<double> planne
                 if (ahead > 0.002) std::this_thread::sleep_for(std::chrono::duration<double>(std::min(ahead, 0.05)));
             }
             if (abort_requested_.load()) return drivers::Interrupt::terminate;
-            // A pause asked for while connecting waits until the program is streaming.
+            // A pause asked for while connecting waits until the program is streaming. An arm has no
+            // feed hold (a hold would be a stop), so it ignores pauses.
+            if (protocol == "setpoints") pause_requested_ = false;
             if (pause_requested_.load() && !held) {
                 std::lock_guard lock(mutex_);
                 if (state_ == "running") {
@@ -149,7 +154,13 @@ void PlotSession::run(std::vector<std::string> lines, std::vector<double> planne
         };
 
         drivers::PlotResult r;
-        if (protocol == "ebb") {
+        if (protocol == "setpoints") {
+            drivers::SetpointPlotJob job;
+            job.lines = std::move(lines);
+            job.estimated_s = estimated_s;
+            job.wire_bytes_per_s = 11520;  // the simulator's modelled 115200 baud, and real ports' default
+            r = drivers::plot_setpoints(transport, clock, job, hooks);
+        } else if (protocol == "ebb") {
             drivers::EbbPlotJob job;
             job.lines = std::move(lines);
             job.planned_end_s = std::move(planned_end);

@@ -1,6 +1,7 @@
 #pragma once
 // The studio's Plot button: a compiled program streamed on a background thread by the drivers'
-// plot sessions (drivers::plot_grbl / plot_ebb), with pause (feed hold), resume and a safe abort.
+// plot sessions (drivers::plot_grbl / plot_ebb / plot_setpoints), with pause (feed hold; arms have
+// none and ignore it), resume and a safe abort.
 #include <atomic>
 #include <mutex>
 #include <string>
