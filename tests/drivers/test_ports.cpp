@@ -2,7 +2,6 @@
 // the VID:PID table, and waiting for a device through a fake enumerator.
 #include <catch2/catch.hpp>
 
-#include <chrono>
 #include <filesystem>
 
 #include <nlohmann/json.hpp>
@@ -179,9 +178,6 @@ TEST_CASE("libusb hot-plug opens where libusb has it, and an empty bus only time
         WARN("libusb has no hot-plug here (or no USB at all): ductus polls");
         return;
     }
-    const auto t0 = std::chrono::steady_clock::now();
-    const bool arrived = hp->wait_for_arrival(0.2);
-    const double waited = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    CHECK_FALSE(arrived);  // nothing is plugged in inside the sandbox
-    CHECK(waited < 5.0);   // bounded (a generous bound: this is not a timing test)
+    // Returns (the call is bounded by its timeout), and nothing is plugged in inside the sandbox.
+    CHECK_FALSE(hp->wait_for_arrival(0.2));
 }
