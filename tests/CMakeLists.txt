@@ -14,7 +14,23 @@ foreach(module planner motion firmware_link drivers sim tools)
       DUCTUS_SHARED_DATA_DIR="${DUCTUS_SHARED_DATA_DIR}" DUCTUS_SOURCE_DATA_DIR="${DUCTUS_SOURCE_DATA_DIR}"
       DUCTUS_BINARY="$<TARGET_FILE:ductus>")
     add_dependencies(test_${module} ductus)
-    catch_discover_tests(test_${module} TEST_PREFIX "${module}: " PROPERTIES TIMEOUT 300)
+    # The ML training tests get the ctest label "training" (scripts/sanitize.sh leaves them out of the
+    # ASan/UBSan pass, where they take minutes); Catch tags [train], [slow], [oneshot] mark them.
+    set(training_tests FALSE)
+    foreach(source ${sources})
+      file(STRINGS ${source} tagged REGEX "\\[(train|slow|oneshot)\\]")
+      if(tagged)
+        set(training_tests TRUE)
+      endif()
+    endforeach()
+    if(training_tests)
+      catch_discover_tests(test_${module} TEST_PREFIX "${module}: " TEST_LIST test_${module}_fast
+        TEST_SPEC "~[train]~[slow]~[oneshot]" PROPERTIES TIMEOUT 300)
+      catch_discover_tests(test_${module} TEST_PREFIX "${module}: " TEST_LIST test_${module}_training
+        TEST_SPEC "[train],[slow],[oneshot]" PROPERTIES TIMEOUT 300 LABELS training)
+    else()
+      catch_discover_tests(test_${module} TEST_PREFIX "${module}: " PROPERTIES TIMEOUT 300)
+    endif()
   endif()
 endforeach()
 

@@ -106,7 +106,7 @@ private:
         GrblStreamerOptions o = base_options();
         o.read_settings = false;
         o.check_first = false;
-        o.unlock_alarm = after_reset;
+        o.unlock_alarm = o.unlock_alarm || after_reset;  // the caller may allow $X (after an alarm, on resume)
         if (after_reset) o.wait_for_welcome = true;
         GrblStreamer s({}, o, clock_.now());
         while (!s.finished()) cycle(s);
@@ -165,7 +165,31 @@ link::ResumePoint Session::locate(const Journal& j, const link::GrblStatus& st) 
     const std::size_t hi = static_cast<std::size_t>(j.state.sent + 1);
     // Lines up to the last acknowledged one are in the device; lines written after it may or may not
     // have arrived. The position (and the spindle, i.e. the servo pen) says how far it got.
-    if (auto r = link::locate_resume_point(job_.lines, states_, lo, hi, p, st.spindle); r && !r->mid_line) return *r;
+    const auto found = link::locate_resume_point(job_.lines, states_, lo, hi, p, st.spindle);
+    if (found && !found->mid_line) return *found;
+    // A reset while moving (an alarm, a glitch) throws away what the planner held: lines acknowledged
+    // but not yet run, up to its 16 blocks before the journal's last ack, and it leaves the spindle
+    // (a servo pen) off and maybe the machine part-way along a segment. Look there, by position alone:
+    // the latest line end, else a point on a motion line (resumed from that point).
+    {
+        std::size_t wide = lo;
+        for (int motion = 0; wide > 0 && motion < 17;) {
+            --wide;
+            if (link::gcode_is_motion(job_.lines[wide])) ++motion;
+        }
+        for (std::size_t k = std::min(hi, job_.lines.size()) + 1; k-- > wide;) {
+            if (std::abs(states_[k].x - p.x) <= 0.02 && std::abs(states_[k].y - p.y) <= 0.02 && std::abs(states_[k].z - p.z) <= 0.02) {
+                if (k < lo) warn("the device is at the end of program line " + std::to_string(k) + ", before the journal's last acknowledged line " +
+                                 std::to_string(lo) + " (it was reset with lines in its planner); resuming from there");
+                return link::ResumePoint{k, false, p};
+            }
+        }
+        if (auto mid = link::locate_resume_point(job_.lines, states_, wide, hi, p, 0.0); mid && mid->mid_line) {
+            warn("the device stopped part-way along program line " + std::to_string(mid->line + 1) + " at " + fmt_pos(p) +
+                 " (a reset while moving); resuming from that point");
+            return *mid;
+        }
+    }
     if (lo == hi) {
         warn("the device is at " + fmt_pos(p) + ", not at the end of program line " + std::to_string(lo) +
              " where the journal stops; it travels there first");
@@ -257,10 +281,13 @@ PlotResult Session::run() {
             result_.completed = true;
             return result_;
         }
-        if (!job_.journal_path.empty()) journal_ = std::make_unique<JournalWriter>(job_.journal_path);
         // Let the device finish what it holds, see where it is, then clear any half line with a reset.
+        // The journal is opened only once the resume point is known: a resume that is itself cut off
+        // while settling must leave the journal as it was (recording the settle's empty progress
+        // would send the next resume back to line 1, repeating everything).
         const link::GrblStatus st = settle(false);
         const link::ResumePoint at = locate(j, st);
+        if (!job_.journal_path.empty()) journal_ = std::make_unique<JournalWriter>(job_.journal_path);
         first = at.line;
         acked_ = sent_ = static_cast<long>(first) - 1;
         if (journal_) journal_->progress(acked_, sent_);

@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cmath>
 #include <ctime>
 #include <cstring>
 #include <fstream>
@@ -37,27 +38,51 @@ Journal read_journal(const std::string& path) {
     } catch (const json::exception& e) {
         throw InputError("journal '" + path + "' line 1: " + e.what());
     }
-    // Records; a torn or partial last line (crash while writing) is skipped.
+    // Records; a torn or partial last line (crash while writing) is skipped. A record that parses
+    // but holds the wrong types or indices beyond the program is damage, not a crash: InputError.
+    const long n = static_cast<long>(j.header.lines.size());
+    const auto where = [&](std::size_t line_no) { return "journal '" + path + "' line " + std::to_string(line_no) + ": "; };
+    const auto line_index = [&](const json& v, long lo, long hi, std::size_t line_no, const char* field) {
+        if (!v.is_number_integer()) throw InputError(where(line_no) + "'" + field + "' is not an integer");
+        const auto x = v.get<long long>();
+        if (x < lo || x > hi) {
+            throw InputError(where(line_no) + "'" + field + "' = " + std::to_string(x) + " is outside the program's lines " +
+                             std::to_string(lo) + "…" + std::to_string(hi));
+        }
+        return static_cast<long>(x);
+    };
+    std::size_t line_no = 1;
     while (std::getline(in, line)) {
+        ++line_no;
         json r;
         try {
             r = json::parse(line);
         } catch (const json::exception&) {
             continue;
         }
-        if (r.contains("a")) {
-            j.state.acked = r["a"].get<long>();
-            j.state.sent = r.value("s", j.state.acked);
-            j.state.stopped.reset();
-        } else if (r.contains("stop")) {
-            const json& s = r["stop"];
-            link::ResumePoint p;
-            p.line = s.at("line").get<std::size_t>();
-            p.mid_line = s.value("mid", false);
-            p.position = {s.value("x", 0.0), s.value("y", 0.0), s.value("z", 0.0)};
-            j.state.stopped = p;
-        } else if (r.contains("done")) {
-            j.state.done = true;
+        if (!r.is_object()) throw InputError(where(line_no) + "a record is a JSON object");
+        try {
+            if (r.contains("a")) {
+                j.state.acked = line_index(r["a"], -1, n - 1, line_no, "a");
+                j.state.sent = r.contains("s") ? line_index(r["s"], j.state.acked, n - 1, line_no, "s") : j.state.acked;
+                j.state.stopped.reset();
+            } else if (r.contains("stop")) {
+                const json& s = r["stop"];
+                if (!s.is_object()) throw InputError(where(line_no) + "'stop' is not an object");
+                link::ResumePoint p;
+                p.line = static_cast<std::size_t>(line_index(s.at("line"), 0, n, line_no, "stop.line"));
+                p.mid_line = s.value("mid", false);
+                p.position = {s.value("x", 0.0), s.value("y", 0.0), s.value("z", 0.0)};
+                if (!std::isfinite(p.position.x) || !std::isfinite(p.position.y) || !std::isfinite(p.position.z)) {
+                    throw InputError(where(line_no) + "the stop position is not finite");
+                }
+                if (p.mid_line && p.line >= j.header.lines.size()) throw InputError(where(line_no) + "a mid-line stop after the last line");
+                j.state.stopped = p;
+            } else if (r.contains("done")) {
+                j.state.done = true;
+            }
+        } catch (const json::exception& e) {
+            throw InputError(where(line_no) + e.what());
         }
     }
     return j;

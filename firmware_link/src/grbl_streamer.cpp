@@ -49,7 +49,10 @@ void GrblStreamer::fail(std::string why) {
 void GrblStreamer::connected(double now) {
     events_.push_back({GrblEvent::Kind::Connected, -1, 0, version_, last_status_.value_or(GrblStatus{})});
     status_sent_at_ = now;  // the probe that got us here counts as the first status query
-    if (opt_.unlock_alarm && last_status_ && last_status_->base_state() == "Alarm") internal_.push_back("$X");
+    if (opt_.unlock_alarm && last_status_ && last_status_->base_state() == "Alarm") {
+        internal_.push_back("$X");
+        unlock_requested_ = true;
+    }
     if (opt_.read_settings) {
         phase_ = GrblPhase::Settings;
         internal_.push_back("$$");
@@ -194,6 +197,14 @@ void GrblStreamer::handle_line(std::string_view raw, double now) {
         const std::string st = g.status.base_state();
         const bool unlocking = std::find(internal_.begin(), internal_.end(), "$X") != internal_.end() ||
                                (!in_flight_.empty() && in_flight_.front().text == "$X");
+        if (st == "Alarm" && !expecting_reset_ && !unlocking && phase_ != GrblPhase::Failed && opt_.unlock_alarm &&
+            !unlock_requested_ && cursor_ == 0) {
+            // The alarm showed only after connecting (e.g. the welcome came first, after a reset):
+            // unlock once, as at connect, before any line is sent.
+            unlock_requested_ = true;
+            internal_.push_back("$X");
+            return;
+        }
         if (st == "Alarm" && !expecting_reset_ && !unlocking && phase_ != GrblPhase::Failed) {
             fail("the device is in alarm state (unlock with $X or home with $H)");
             return;

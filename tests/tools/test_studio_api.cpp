@@ -261,3 +261,17 @@ TEST_CASE("studio listens on loopback only unless --allow-remote", "[studio][cli
     CHECK(bad.exit_code == 2);
     CHECK_THAT(bad.err, Contains("HOST:PORT"));
 }
+
+TEST_CASE("fuzz: a request whose error message quotes bytes that are not UTF-8 still gets its 400", "[studio][fuzz]") {
+    // fuzz_studio_api: the JSON reply quoting the client's bytes (here nlohmann's parse error, "last
+    // read: '\x81'") threw type_error 316 from dump() outside handle()'s try: std::terminate in the server.
+    StudioProcess studio({"--sim-speed", "0"});
+    const int port = studio.port();
+    for (const std::string body : {std::string("{\"a\": \x81}"), std::string("{\"name\": \"\xff\xfe.svg\", \"text\": \"<svg\"}")}) {
+        const HttpResponse r = http_request(port, "POST", body.find("name") != std::string::npos ? "/api/load" : "/api/trajectory", body);
+        CHECK(r.status == 400);
+        const json j = json::parse(r.body);
+        CHECK(j.contains("error"));
+    }
+    CHECK(http_request(port, "GET", "/api/config").status == 200);  // still up
+}

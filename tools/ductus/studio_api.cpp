@@ -28,7 +28,11 @@ using nlohmann::json;
     throw ApiError{status, std::move(field), std::move(message)};
 }
 
-StudioReply json_reply(const json& j, int status = 200) { return {status, "application/json", j.dump()}; }
+// Replies quote what the client sent (file names, parse errors with the offending bytes): bytes that
+// are not UTF-8 become U+FFFD instead of making dump() throw outside handle()'s try.
+StudioReply json_reply(const json& j, int status = 200) {
+    return {status, "application/json", j.dump(-1, ' ', false, json::error_handler_t::replace)};
+}
 
 json parse_body(std::string_view body) {
     if (body.size() > kStudioMaxBodyBytes) {

@@ -131,6 +131,7 @@ private:
     std::string version_;
     double started_, last_rx_, last_probe_ = -1e9, status_sent_at_ = -1e9, last_ack_at_ = -1e9;
     bool status_outstanding_ = false, idle_confirmed_ = false, expecting_reset_ = false;
+    bool unlock_requested_ = false;  ///< $X queued once for unlock_alarm
     std::deque<std::string> internal_;  // $$, $C, $X waiting to go out
     std::vector<GrblEvent> events_;
 };

@@ -1,0 +1,15 @@
+#!/usr/bin/env bash
+# The test suite again under AddressSanitizer + UndefinedBehaviorSanitizer (issue 11), in a second
+# build directory (${SANITIZE_BUILD_DIR:-build-sanitize}): -DDUCTUS_SANITIZE=ON at -O1. UB aborts
+# (-fno-sanitize-recover), leaks fail. The ML training tests (ctest label "training": Catch tags
+# [train], [slow], [oneshot]) are left out: under ASan they alone would take longer than the rest of
+# the suite; they run in the normal pass. DUCTUS_SKIP_SANITIZE=1 skips this pass in scripts/test.sh.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+dir=${SANITIZE_BUILD_DIR:-build-sanitize}
+cmake -S . -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=None -DDUCTUS_SANITIZE=ON \
+  -DCMAKE_CXX_FLAGS="-O1 -g1" -DCMAKE_C_FLAGS="-O1 -g1" >/dev/null
+cmake --build "$dir" -j "$(nproc)"
+export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:strict_string_checks=1:check_initialization_order=1}
+export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
+ctest --test-dir "$dir" --output-on-failure -j "$(nproc)" --timeout 900 -LE training
