@@ -93,6 +93,21 @@ void check_gradients(double keep) {
     for (int i = 0; i < shape.inputs; ++i) CHECK(xgrad[(4 * 3 + 2) * shape.inputs + i] == 0.0);
 }
 
+// Central differences of mixture_nll with respect to the head outputs y.
+std::vector<double> numeric_mixture_gradient(std::vector<double> y, int K, double x1, double x2) {
+    std::vector<double> num(y.size());
+    for (std::size_t i = 0; i < y.size(); ++i) {
+        const double s = y[i];
+        y[i] = s + 1e-6;
+        const double lp = mixture_nll<double>(y.data(), K, x1, x2, nullptr);
+        y[i] = s - 1e-6;
+        const double lm = mixture_nll<double>(y.data(), K, x1, x2, nullptr);
+        y[i] = s;
+        num[i] = (lp - lm) / 2e-6;
+    }
+    return num;
+}
+
 }  // namespace
 
 TEST_CASE("RMDN gradients match central differences in double precision", "[rmdn][gradient]") {
@@ -112,16 +127,7 @@ TEST_CASE("mixture NLL gradient matches central differences, including extreme c
         std::vector<double> g(6 * K);
         const double L = mixture_nll(y.data(), K, x1, x2, g.data());
         REQUIRE(std::isfinite(L));
-        std::vector<double> num(6 * K);
-        for (int i = 0; i < 6 * K; ++i) {
-            const double s = y[i];
-            y[i] = s + 1e-6;
-            const double lp = mixture_nll<double>(y.data(), K, x1, x2, nullptr);
-            y[i] = s - 1e-6;
-            const double lm = mixture_nll<double>(y.data(), K, x1, x2, nullptr);
-            y[i] = s;
-            num[i] = (lp - lm) / 2e-6;
-        }
+        const std::vector<double> num = numeric_mixture_gradient(y, K, x1, x2);
         CHECK(norm_relative_error(g, num) <= 1e-5);
     }
     // x1 unknown (NaN): the marginal over x2, with zero gradient for every x1 and ρ term.
@@ -132,16 +138,7 @@ TEST_CASE("mixture NLL gradient matches central differences, including extreme c
         std::vector<double> g(6 * K);
         const double L = mixture_nll(y.data(), K, x1, x2, g.data());
         REQUIRE(std::isfinite(L));
-        std::vector<double> num(6 * K);
-        for (int i = 0; i < 6 * K; ++i) {
-            const double s = y[i];
-            y[i] = s + 1e-6;
-            const double lp = mixture_nll<double>(y.data(), K, x1, x2, nullptr);
-            y[i] = s - 1e-6;
-            const double lm = mixture_nll<double>(y.data(), K, x1, x2, nullptr);
-            y[i] = s;
-            num[i] = (lp - lm) / 2e-6;
-        }
+        const std::vector<double> num = numeric_mixture_gradient(y, K, x1, x2);
         CHECK(norm_relative_error(g, num) <= 1e-5);
         for (int k = 0; k < K; ++k) CHECK((g[k] == 0.0 && g[2 * K + k] == 0.0 && g[4 * K + k] == 0.0));
     }

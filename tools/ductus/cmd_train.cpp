@@ -3,7 +3,9 @@
 // plus augmentation. Ctrl-C writes a checkpoint and exits cleanly.
 #include <atomic>
 #include <chrono>
+#include <algorithm>
 #include <csignal>
+#include <filesystem>
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -33,6 +35,7 @@ struct TrainOptions {
     std::string output;
     std::size_t augment = 2000;
     double offset = 0.002;  // vtp: target offsets, share of the example's bounding-box diagonal
+    std::size_t chain = 4;  // vtp: examples per training sequence, from one folder (one hand)
     int layers = 2, hidden = 400, mixtures = 20;
     rmdn::TrainConfig config;
     std::string resume;
@@ -60,12 +63,26 @@ void run_train(const TrainOptions& o) {
         throw InputError("train: the kind is 'dpp' (dynamic-parameter predictor) or 'vtp' (virtual-target predictor); got '" + o.kind + "'");
     const bool vtp = o.kind == "vtp";
     std::vector<Plan> plans;
+    // vtp: examples grouped by folder (a writer's letters live in one folder), in order of appearance.
+    std::vector<std::string> folders;
+    std::vector<std::vector<Plan>> groups;
     for (std::size_t i = 0; i < o.examples.size(); ++i) {
         const Plan example = load_plan_input(o.examples[i]);
         if (stroke_count(example) == 0) throw InputError(o.examples[i] + ": the drawing has no strokes");
-        plans.push_back(example);
         auto more = vtp ? rmdn::augment_targets(example, o.augment, o.offset, o.config.seed + 1000003ULL * (i + 1))
                         : augment(example, o.augment, o.config.seed + 1000003ULL * (i + 1));
+        more.insert(more.begin(), example);
+        if (vtp) {
+            const std::string folder = std::filesystem::path(o.examples[i]).parent_path().string();
+            auto at = std::find(folders.begin(), folders.end(), folder);
+            if (at == folders.end()) {
+                folders.push_back(folder);
+                groups.emplace_back();
+                at = folders.end() - 1;
+            }
+            auto& g = groups[static_cast<std::size_t>(at - folders.begin())];
+            g.insert(g.end(), more.begin(), more.end());
+        }
         plans.insert(plans.end(), std::make_move_iterator(more.begin()), std::make_move_iterator(more.end()));
     }
     std::optional<rmdn::Model> resume;
@@ -81,15 +98,18 @@ void run_train(const TrainOptions& o) {
         const double done = (r.epoch - 1 + r.fraction) / std::max(1, r.epochs);
         bar.update(done, detail);
     };
+    const std::vector<std::vector<rmdn::VtpPoint>> chains = vtp ? rmdn::make_chains(groups, o.chain, o.config.seed + 17)
+                                                                 : std::vector<std::vector<rmdn::VtpPoint>>{};
+    const std::size_t sequences = vtp ? chains.size() : plans.size();
     const auto t0 = std::chrono::steady_clock::now();
     rmdn::DppTraining result;
     {
         SigintGuard guard;
         std::size_t strokes = 0;
         for (const Plan& p : plans) strokes += stroke_count(p);
-        std::cerr << "ductus: training on " << plans.size() << " sequences (" << strokes << " strokes, " << o.examples.size()
+        std::cerr << "ductus: training on " << sequences << " sequences (" << strokes << " strokes, " << o.examples.size()
                   << " examples); Ctrl-C writes a checkpoint\n";
-        result = vtp ? rmdn::train_vtp(plans, shape, o.config, progress, &g_interrupted, resume ? &*resume : nullptr)
+        result = vtp ? rmdn::train_vtp_points(chains, shape, o.config, progress, &g_interrupted, resume ? &*resume : nullptr)
                      : rmdn::train_dpp(plans, shape, o.config, progress, &g_interrupted, resume ? &*resume : nullptr);
     }
     bar.finish();
@@ -106,7 +126,7 @@ void run_train(const TrainOptions& o) {
     if (o.json && o.output != "-") {
         std::cout << nlohmann::json{{"output", o.output},
                                     {"examples", o.examples.size()},
-                                    {"sequences", plans.size()},
+                                    {"sequences", sequences},
                                     {"strokes", [&] {
                                          std::size_t n = 0;
                                          for (const Plan& p : plans) n += stroke_count(p);
@@ -134,6 +154,9 @@ void setup_train(CLI::App& root) {
     cmd->add_option("--augment", opts->augment, "Augmented variations per example")->capture_default_str()->check(CLI::Range(0, 1000000));
     cmd->add_option("--offset", opts->offset, "vtp: augmentation offsets of the targets, share of the example's bounding-box diagonal")
         ->capture_default_str()->check(CLI::Range(0.0, 1.0));
+    cmd->add_option("--chain", opts->chain, "vtp: examples per training sequence, one after another, drawn from one folder "
+                                            "(one writer), so the model learns how a hand goes on after a drawing")
+        ->capture_default_str()->check(CLI::Range(1, 1000));
     cmd->add_option("--layers", opts->layers, "LSTM layers")->capture_default_str()->check(CLI::Range(1, 8));
     cmd->add_option("--hidden", opts->hidden, "LSTM units per layer")->capture_default_str()->check(CLI::Range(1, 4096));
     cmd->add_option("--mixtures", opts->mixtures, "Gaussian mixture components K")->capture_default_str()->check(CLI::Range(1, 128));
