@@ -21,33 +21,40 @@ using Clock = std::chrono::steady_clock;
 
 double ms_since(Clock::time_point t0) { return std::chrono::duration<double, std::milli>(Clock::now() - t0).count(); }
 
-double thread_cpu_ms() {
+double cpu_ms(clockid_t clock) {
     timespec ts{};
-    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    clock_gettime(clock, &ts);
     return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
 }
 
-// Median wall-clock and thread-CPU milliseconds of `rounds` runs after one warm-up. The CPU figure
-// excludes time the thread spent preempted, which matters on a shared machine.
+double thread_cpu_ms() { return cpu_ms(CLOCK_THREAD_CPUTIME_ID); }
+double process_cpu_ms() { return cpu_ms(CLOCK_PROCESS_CPUTIME_ID); }
+
+// Median wall-clock, calling-thread CPU and process CPU milliseconds of `rounds` runs after one
+// warm-up. The CPU figures exclude time spent preempted, which matters on a shared machine; with
+// --threads N the thread figure is the caller's share and the process figure the total work.
 struct Timing {
-    double wall = 0, cpu = 0;
+    double wall = 0, cpu = 0, process = 0;
 };
 std::vector<Timing> g_timings;
 
 template <class F>
 double median_ms(int rounds, F&& f) {
     f();
-    std::vector<double> t, c;
+    std::vector<double> t, c, p;
     for (int i = 0; i < rounds; ++i) {
         const double c0 = thread_cpu_ms();
+        const double p0 = process_cpu_ms();
         const auto t0 = Clock::now();
         f();
         t.push_back(ms_since(t0));
         c.push_back(thread_cpu_ms() - c0);
+        p.push_back(process_cpu_ms() - p0);
     }
     std::sort(t.begin(), t.end());
     std::sort(c.begin(), c.end());
-    g_timings.push_back({t[t.size() / 2], c[c.size() / 2]});
+    std::sort(p.begin(), p.end());
+    g_timings.push_back({t[t.size() / 2], c[c.size() / 2], p[p.size() / 2]});
     return t[t.size() / 2];
 }
 
@@ -110,7 +117,10 @@ void run_rmdn_bench(const std::vector<std::string>& args) {
                        {"sample64_ms_2x128", sample_ms(small, 201)},
                        {"threads", threads}};
     const char* names[] = {"train_step_ms_2x400", "train_step_ms_2x128", "sample64_ms_2x400", "sample64_ms_2x128"};
-    for (std::size_t i = 0; i < g_timings.size() && i < 4; ++i) out[std::string("cpu_") + names[i]] = g_timings[i].cpu;
+    for (std::size_t i = 0; i < g_timings.size() && i < 4; ++i) {
+        out[std::string("cpu_") + names[i]] = g_timings[i].cpu;
+        if (i < 2) out[std::string("process_cpu_") + names[i]] = g_timings[i].process;
+    }
     std::cout << out.dump() << "\n";
 }
 
