@@ -113,10 +113,15 @@ TEST_CASE("one-shot: a DPP trained on one letter by jules prefers jules' dynamic
         margin_dt += std::abs(r.predicted.dt - r.max.dt) - std::abs(r.predicted.dt - r.jules.dt);
         margin_theta += std::abs(r.predicted.abs_theta - r.max.abs_theta) - std::abs(r.predicted.abs_theta - r.jules.abs_theta);
     }
-    // Measured: 9 of the 10 letters in both statistics (C's predicted Δt and |θ| sit nearer max's).
+    // Measured: 9 of the 10 letters in both statistics (C's predicted Δt and |θ| sit nearer max's);
+    // 7–9 of 10 with training seeds 1, 2, 3, 4 and 7.
+    const auto n = static_cast<double>(names.size());
     INFO("letters closer to jules in both statistics: " << both << " of " << names.size());
-    CHECK(both >= static_cast<int>(0.8 * static_cast<double>(names.size())));
-    // On average over the letters, the predictions are closer to jules in each statistic.
-    CHECK(margin_dt > 0.0);
-    CHECK(margin_theta > 0.0);
+    CHECK(both >= static_cast<int>(0.7 * n));
+    // On average over the letters, the predictions are closer to jules in each statistic, by a
+    // margin (distance to max minus distance to jules; measured per letter, over those seeds:
+    // Δt 0.037–0.056, |θ| 0.093–0.110).
+    INFO("mean margins: Δt " << margin_dt / n << ", |θ| " << margin_theta / n);
+    CHECK(margin_dt / n > 0.02);
+    CHECK(margin_theta / n > 0.05);
 }
