@@ -20,10 +20,14 @@ void setup_bench(CLI::App& root) {
     CLI::App* cmd = root.add_subcommand("bench", "Benchmarks; each prints one JSON object. Available:" + names);
     cmd->add_option("name", opts->name, "Benchmark to run")->required();
     cmd->add_option("args", opts->args, "Extra arguments for the benchmark");
-    cmd->callback([opts] {
+    // `ductus bench rmdn --threads 2`: options after the name belong to the benchmark.
+    cmd->prefix_command();
+    cmd->callback([opts, cmd] {
+        std::vector<std::string> args = opts->args;
+        for (const std::string& a : cmd->remaining()) args.push_back(a);
         for (const auto& b : bench_registry()) {
             if (b.name == opts->name) {
-                b.run(opts->args);
+                b.run(args);
                 return;
             }
         }
