@@ -10,7 +10,6 @@ namespace {
 
 struct BenchOptions {
     std::string name;
-    std::vector<std::string> args;
 };
 
 void setup_bench(CLI::App& root) {
@@ -19,12 +18,11 @@ void setup_bench(CLI::App& root) {
     for (const auto& b : bench_registry()) names += "\n  " + b.name + ": " + b.description;
     CLI::App* cmd = root.add_subcommand("bench", "Benchmarks; each prints one JSON object. Available:" + names);
     cmd->add_option("name", opts->name, "Benchmark to run")->required();
-    cmd->add_option("args", opts->args, "Extra arguments for the benchmark");
-    // `ductus bench rmdn --threads 2`: options after the name belong to the benchmark.
+    // Everything after the name belongs to the benchmark, in order (`ductus bench rmdn --threads 2`).
     cmd->prefix_command();
+    cmd->footer("Arguments after NAME are passed to the benchmark, e.g. ductus bench rmdn --threads 2");
     cmd->callback([opts, cmd] {
-        std::vector<std::string> args = opts->args;
-        for (const std::string& a : cmd->remaining()) args.push_back(a);
+        const std::vector<std::string> args = cmd->remaining();
         for (const auto& b : bench_registry()) {
             if (b.name == opts->name) {
                 b.run(args);
