@@ -10,7 +10,6 @@ namespace {
 
 struct BenchOptions {
     std::string name;
-    std::vector<std::string> args;
 };
 
 void setup_bench(CLI::App& root) {
@@ -19,11 +18,14 @@ void setup_bench(CLI::App& root) {
     for (const auto& b : bench_registry()) names += "\n  " + b.name + ": " + b.description;
     CLI::App* cmd = root.add_subcommand("bench", "Benchmarks; each prints one JSON object. Available:" + names);
     cmd->add_option("name", opts->name, "Benchmark to run")->required();
-    cmd->add_option("args", opts->args, "Extra arguments for the benchmark");
-    cmd->callback([opts] {
+    // Everything after the name belongs to the benchmark, in order (`ductus bench rmdn --threads 2`).
+    cmd->prefix_command();
+    cmd->footer("Arguments after NAME are passed to the benchmark, e.g. ductus bench rmdn --threads 2");
+    cmd->callback([opts, cmd] {
+        const std::vector<std::string> args = cmd->remaining();
         for (const auto& b : bench_registry()) {
             if (b.name == opts->name) {
-                b.run(opts->args);
+                b.run(args);
                 return;
             }
         }
