@@ -253,6 +253,17 @@ TEST_CASE("studio plots to sim:grbl: to the end, and with pause, resume and abor
     }
 }
 
+TEST_CASE("studio plots set-points to sim:arm for an arm", "[studio][plot]") {
+    StudioProcess studio({"--machine", "scara", "--port", "sim:arm", "--sim-speed", "0"});
+    const json started = post(studio.port(), "/api/plot/start", {{"plan", plan_to_json(zigzag(5, -20, 120))}});
+    CHECK(started["total"].get<int>() > 50);  // set-points at the machine's rate
+    const json s = plot_until(studio.port(), {"done", "failed", "aborted"}, 60);
+    CHECK(s["state"] == "done");
+    CHECK(s["acked"] == s["total"]);
+    CHECK(s["errors"] == 0);
+    CHECK(studio.stop() == 0);
+}
+
 TEST_CASE("studio listens on loopback only unless --allow-remote", "[studio][cli]") {
     const auto r = run_ductus("studio --listen 0.0.0.0:0", 20);
     CHECK(r.exit_code == 2);

@@ -353,9 +353,6 @@ StudioReply StudioApi::dispatch(std::string_view method, std::string_view path, 
     if (path == "/api/plot/start") {
         const json j = parse_body(body);
         const Plan plan = plan_field(j);
-        if (motion::native_format(config_.machine) == motion::OutputFormat::setpoints) {
-            fail("machine", "machine '" + config_.machine.name + "': set-point machines cannot be plotted from the studio yet", 409);
-        }
         motion::CompileOptions co;
         co.layout.fit = motion::Fit::none;
         motion::Program program;
