@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <memory>
 
 namespace ductus::drivers {
@@ -111,7 +113,40 @@ private:
         GrblStreamer s({}, o, clock_.now());
         while (!s.finished()) cycle(s);
         if (s.phase() == link::GrblPhase::Failed) throw WorkError(s.failure());
-        return s.last_status().value_or(link::GrblStatus{});
+        link::GrblStatus st = s.last_status().value_or(link::GrblStatus{});
+        // GRBL reports Idle during a G4 dwell and while an M3/M5 waits for its planner to empty,
+        // with program lines still unread in its receive buffer: one Idle report does not mean it
+        // is done (the soak found a resume that restarted three lines the device then ran too).
+        // Idle counts once it lasts, at rest, longer than the program's longest dwell.
+        const double window = max_dwell_s() + 0.3;
+        GrblStreamerOptions again = base_options();
+        again.read_settings = false;
+        again.check_first = false;
+        again.wait_for_welcome = false;
+        double since = clock_.now();
+        while (clock_.now() - since < window) {
+            GrblStreamer probe({}, again, clock_.now());
+            while (!probe.finished()) cycle(probe);
+            if (probe.phase() == link::GrblPhase::Failed) throw WorkError(probe.failure());
+            const link::GrblStatus now = probe.last_status().value_or(link::GrblStatus{});
+            const auto a = work_position(st, wco_), b = work_position(now, wco_);
+            if (now.base_state() != "Idle" || std::abs(a.x - b.x) > 1e-4 || std::abs(a.y - b.y) > 1e-4 || std::abs(a.z - b.z) > 1e-4) {
+                since = clock_.now();
+            }
+            st = now;
+        }
+        return st;
+    }
+
+    /// The longest G4 dwell of the program, in seconds (GRBL 1.1: P in seconds).
+    double max_dwell_s() const {
+        double longest = 0;
+        for (const auto& l : job_.lines) {
+            const std::string c = link::grbl_canonical_length_text(l);
+            if (!c.starts_with("G4")) continue;
+            if (const auto p = c.find('P'); p != std::string::npos) longest = std::max(longest, std::atof(c.c_str() + p + 1));
+        }
+        return std::min(longest, 60.0);
     }
 
     link::ResumePoint locate(const Journal& j, const link::GrblStatus& st);
@@ -170,8 +205,12 @@ link::ResumePoint Session::locate(const Journal& j, const link::GrblStatus& st) 
     // A reset while moving (an alarm, a glitch) throws away what the planner held: lines acknowledged
     // but not yet run, up to its 16 blocks before the journal's last ack, and it leaves the spindle
     // (a servo pen) off and maybe the machine part-way along a segment. Look there, by position alone:
-    // the latest line end, else a point on a motion line (resumed from that point).
-    {
+    // the latest line end, else a point on a motion line (resumed from that point). Not when the
+    // machine sits at the park position: a stop parked it there on purpose, and a match by position
+    // alone would take the park for some early line end (and repeat everything after it).
+    const auto park = link::gcode_states(job_.stop_lines).back();
+    const bool parked = !job_.stop_lines.empty() && std::abs(park.x - p.x) <= 0.05 && std::abs(park.y - p.y) <= 0.05;
+    if (!parked) {
         std::size_t wide = lo;
         for (int motion = 0; wide > 0 && motion < 17;) {
             --wide;

@@ -360,6 +360,9 @@ MachineProfile parse_machine(std::string_view json_text, std::string_view source
         j = json::parse(json_text);
     } catch (const json::parse_error& e) {
         throw InputError("machine '" + std::string(source) + "': not valid JSON: " + e.what());
+    } catch (const json::exception& e) {
+        // out_of_range 406: a number literal beyond double (1e999) is not a parse_error.
+        throw InputError("machine '" + std::string(source) + "': not valid JSON: " + e.what());
     }
     return machine_from_json(j, source);
 }

@@ -374,6 +374,9 @@ Trace read_gml_json(std::string_view text, std::string_view source, const Drawin
         const std::size_t at = e.byte > 0 ? e.byte - 1 : 0;
         input_error(source, position_text(text, at) + " (byte " + std::to_string(e.byte) + ")",
                     std::string("JSON error: ") + e.what());
+    } catch (const nlohmann::json::exception& e) {
+        // out_of_range 406: a number literal beyond double (1e999) is not a parse_error.
+        input_error(source, "JSON", std::string("JSON error: ") + e.what());
     }
     if (!doc.is_object()) input_error(source, "JSON pointer /", "expected an object with \"gml\"");
     Tree tree;

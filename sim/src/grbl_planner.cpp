@@ -227,6 +227,18 @@ GrblExecutor::StepResult GrblExecutor::step(GrblPlanner& planner, double dt) {
                 acc = a;
                 dist = std::clamp(std::min(x_int, x_vn), 0.0, d);
                 if (dist <= kTol) {
+                    if (v_ <= kTol) {
+                        // At rest a hair (≤ 2 nm) short of the block's end, too little to accelerate
+                        // into: the block is done. (Braking from 0 made no progress, and the guard's
+                        // nudge below was smaller than one ulp of s_ far along a long block, so the
+                        // loop never ended: found by the fault soak, a resume after a hold.)
+                        rest_ = b.end;
+                        s_ = 0.0;
+                        v_ = 0.0;
+                        planner.discard_tail();
+                        r.block_done = true;
+                        return r;
+                    }
                     acc = -a;
                     dist = d;
                 }
@@ -273,7 +285,7 @@ GrblExecutor::StepResult GrblExecutor::step(GrblPlanner& planner, double dt) {
             }
             if (++guard > 64) {
                 // Degenerate phases (rounding): nudge forward so time always advances.
-                s_ = std::min(b.length, s_ + std::max(v_, 1e-6) * 1e-9);
+                s_ = std::min(b.length, std::max(s_ + std::max(v_, 1e-6) * 1e-9, std::nextafter(s_, b.length)));
                 r.elapsed += 1e-9;
                 guard = 0;
             }

@@ -36,7 +36,7 @@ namespace {
 
 struct Counts {
     int trials = 0, runs = 0, resumes = 0;
-    int disconnects = 0, long_stalls = 0, short_stalls = 0, alarms = 0, garbage_lines = 0, delays = 0;
+    int disconnects = 0, long_stalls = 0, short_stalls = 0, alarms = 0, garbage_lines = 0, delays = 0, rejected = 0;
     std::size_t commands = 0, lost = 0, repeated = 0, errors_seen = 0;
 };
 
@@ -75,14 +75,26 @@ public:
     SoakGrbl(sim::SimGrbl& grbl, sim::FaultOptions fo, std::uint64_t seed) : grbl_(grbl), faulty_(grbl, fo), rng_(seed) {}
 
     void receive(std::string_view bytes) override {
-        if (std::getenv("SOAK_TRACE") && alarms && trace_bytes) std::printf("%.3f H>D %s\n", t_, std::string(bytes).c_str());
+        if (trace_bytes) std::printf("%.3f H>D %s [%s %zu blocks at %.6f,%.6f]\n", t_, std::string(bytes).c_str(), grbl_.state_name().c_str(), grbl_.planner_blocks(), grbl_.machine_position()[0], grbl_.machine_position()[1]);
         for (const char c : bytes) {
             if (c == '\x18') resets_.push_back(grbl_.now());
         }
+        std::string in(bytes);
+        // A GRBL error: from `reject_at` on, the first line starting with 'G' gets an unsupported
+        // word instead ('U'), so the device answers error:20 and runs nothing of it (used in
+        // send-response mode, where nothing after it is in flight).
+        for (char& ch : in) {
+            if (at_line_start_ && ch == 'G' && reject_at >= 0 && t_ >= reject_at) {
+                ch = 'U';
+                reject_at = -1;
+                ++rejected;
+            }
+            at_line_start_ = ch == '\n';
+        }
         if (frozen()) {
-            held_.append(bytes);
+            held_.append(in);
         } else {
-            faulty_.receive(bytes);
+            faulty_.receive(in);
         }
     }
     std::string advance(double dt) override {
@@ -116,7 +128,7 @@ public:
                 ++garbage_lines;
             }
         }
-        if (std::getenv("SOAK_TRACE") && alarms && !noisy.empty()) std::printf("%.3f D>H %s\n", t_, noisy.c_str());
+        if (trace_bytes && !noisy.empty()) std::printf("%.3f D>H %s\n", t_, noisy.c_str());
         return noisy;
     }
     void disconnected() override {}
@@ -132,7 +144,8 @@ public:
 
     double garbage_rate = 0.0;
     bool trace_bytes = false;
-    int alarms = 0, garbage_lines = 0;
+    double reject_at = -1;
+    int alarms = 0, garbage_lines = 0, rejected = 0;
 
 private:
     [[nodiscard]] bool frozen() const { return t_ >= stall_from_ && t_ < stall_until_; }
@@ -141,6 +154,7 @@ private:
     sim::FaultyDevice faulty_;
     std::mt19937_64 rng_;
     std::string held_;
+    bool at_line_start_ = true;
     double t_ = 0, stall_from_ = -1, stall_until_ = -1, alarm_at_ = -1;
     std::vector<double> resets_;
 };
@@ -159,11 +173,16 @@ TEST_CASE("fault soak: GRBL plots through disconnects, stalls, garbage and alarm
     Counts c;
     std::size_t off_path = 0, outside = 0;
     double worst_off_path = 0;
-    for (unsigned seed = 1; seed <= 24; ++seed) {
+    for (unsigned seed = 1; seed <= 200; ++seed) {
+        if (const char* only = std::getenv("SOAK_SEED"); only && std::to_string(seed) != only) continue;  // debugging one trial
         ++c.trials;
         std::mt19937 rng(seed * 7919u);
+        auto ms = [&](unsigned n) { return static_cast<double>(rng() % n) / 1000.0; };  // 0 … n ms, in s
         const auto program = soak_program(rng, m.work_area, 5 + static_cast<int>(seed % 4));
         const auto states = link::gcode_states(program);
+        if (std::getenv("SOAK_TRACE") && std::getenv("SOAK_SEED")) {
+            for (std::size_t k = 0; k < program.size(); ++k) std::fprintf(stderr, "line %zu: %s\n", k, program[k].c_str());
+        }
         std::size_t total_bytes = 0;
         for (const auto& l : program) total_bytes += l.size() + 1;
 
@@ -174,6 +193,7 @@ TEST_CASE("fault soak: GRBL plots through disconnects, stalls, garbage and alarm
         fo.delay_s = 0.25;
         SoakGrbl dev(grbl, fo, seed);
         dev.garbage_rate = 0.02;
+        dev.trace_bytes = std::getenv("SOAK_TRACE_BYTES") != nullptr;
         VirtualClock clock;
         const std::string journal = dir.file("soak" + std::to_string(seed) + ".journal");
         std::optional<Journal> resume;
@@ -182,13 +202,18 @@ TEST_CASE("fault soak: GRBL plots through disconnects, stalls, garbage and alarm
             REQUIRE(run < 12);
             ++c.runs;
             LoopbackOptions lo{0.001, 115200.0, {}};
+            bool job_send_response = false;
             // Faults for this run (the last runs are clean, so every trial ends).
             if (run < 3) {
-                switch (rng() % 5) {
+                switch (rng() % 6) {
+                case 5:
+                    job_send_response = true;
+                    dev.reject_at = clock.now() + 0.5 + ms(4000);
+                    break;
                 case 0: lo.break_after_bytes = 1 + rng() % total_bytes; break;
-                case 1: dev.stall(clock.now() + 0.5 + (rng() % 4000) / 1000.0, 8.0); break;  // > reply timeout
-                case 2: dev.stall(clock.now() + 0.5 + (rng() % 4000) / 1000.0, 0.3 + (rng() % 2500) / 1000.0); ++c.short_stalls; break;
-                case 3: dev.alarm_at(clock.now() + 0.8 + (rng() % 4000) / 1000.0); break;
+                case 1: dev.stall(clock.now() + 0.5 + ms(4000), 8.0); break;  // > reply timeout
+                case 2: dev.stall(clock.now() + 0.5 + ms(4000), 0.3 + ms(2500)); ++c.short_stalls; break;
+                case 3: dev.alarm_at(clock.now() + 0.8 + ms(4000)); break;
                 default: break;
                 }
             } else {
@@ -201,20 +226,22 @@ TEST_CASE("fault soak: GRBL plots through disconnects, stalls, garbage and alarm
             job.header.lines = program;
             job.stop_lines = {"M5", "G0 X0 Y0"};
             job.resume = resume;
+            job.options.send_response = job_send_response;
             // After an alarm the operator checks the machine and allows the unlock ($X) for the resume.
+            // (The consent stands until the plot is done: the resume itself may be cut off again.)
             job.options.unlock_alarm = after_alarm;
-            after_alarm = false;
             if (std::getenv("SOAK_TRACE")) std::fprintf(stderr, "seed %u run %d: break %ld at %.3f\n", seed, run, lo.break_after_bytes ? static_cast<long>(*lo.break_after_bytes) : -1L, clock.now());
             try {
                 PlotHooks hooks;
                 if (std::getenv("SOAK_TRACE")) hooks.warn = [&](const std::string& w) { std::fprintf(stderr, "seed %u run %d: %s\n", seed, run, w.c_str()); };
                 const PlotResult r = plot_grbl(t, clock, job, hooks);
-                c.errors_seen += r.errors;
                 completed = r.completed;
                 if (!completed) {
                     INFO("seed " << seed << " run " << run << ": " << r.failure);
-                    REQUIRE(r.alarms > 0);  // the only failure injected without a transport error
-                    after_alarm = true;
+                    // The only failures injected without a transport error: an alarm, or an error
+                    // (then the session stopped safely, recording where when that is a program line).
+                    REQUIRE((r.alarms > 0 || (r.errors > 0 && r.aborted)));
+                    after_alarm = after_alarm || r.alarms > 0;
                 }
             } catch (const TransportClosed&) {
                 ++c.disconnects;
@@ -255,25 +282,41 @@ TEST_CASE("fault soak: GRBL plots through disconnects, stalls, garbage and alarm
             const auto r = std::upper_bound(resets.begin(), resets.end(), from);
             const double until = r == resets.end() ? 1e300 : *r;
             auto it = std::lower_bound(samples.begin(), samples.end(), from, [](const sim::LogSample& a, double t) { return a.t < t; });
+            // On the sampled path (1 kHz: up to 0.05 mm apart), within 0.02 mm of the line's end (steps are 0.0125 mm).
             for (; it != samples.end() && it->t < until; ++it) {
-                if (std::hypot(it->x - states[k + 1].x, it->y - states[k + 1].y) < 0.06) return true;
+                const auto next = it + 1;
+                const auto& b = next != samples.end() && next->t < until ? *next : *it;
+                if (segment_distance(states[k + 1].x, states[k + 1].y, it->x, it->y, b.x, b.y) < 0.02) return true;
             }
             return false;
         };
         std::vector<std::size_t> ran;
         std::size_t repeated = 0;
+        double last_received = -1;
         for (const auto& rec : grbl.lines()) {
             if (rec.status != 0 || !rec.text.starts_with("G1")) continue;
             const auto it = index.find(rec.text);
             INFO("seed " << seed << ": the device ran a G1 that is in no program line: " << rec.text);
             REQUIRE(it != index.end());
             if (!reached_end_before_reset(rec.t_received, it->second)) continue;  // flushed by a reset
-            if (std::find(ran.begin(), ran.end(), it->second) != ran.end()) ++repeated;
+            // The same line again right after a reset that caught it within a step or two of its end
+            // is its rest, sent by a mid-line resume (the end test cannot tell 0.02 mm apart).
+            if (!ran.empty() && ran.back() == it->second &&
+                std::any_of(resets.begin(), resets.end(), [&](double r) { return r > last_received && r < rec.t_received; })) {
+                last_received = rec.t_received;
+                continue;
+            }
+            last_received = rec.t_received;
+            if (std::find(ran.begin(), ran.end(), it->second) != ran.end()) {
+                ++repeated;
+                if (std::getenv("SOAK_TRACE")) std::fprintf(stderr, "seed %u: line %zu ran again (received at %.3f)\n", seed, it->second, rec.t_received);
+            }
             ran.push_back(it->second);
         }
         std::size_t lost = 0;
         for (const auto k : expected) lost += std::find(ran.begin(), ran.end(), k) == ran.end();
         c.commands += expected.size();
+        for (const auto& rec : grbl.lines()) c.errors_seen += rec.status != 0;
         c.lost += lost;
         c.repeated += repeated;
         INFO("seed " << seed);
@@ -305,18 +348,22 @@ TEST_CASE("fault soak: GRBL plots through disconnects, stalls, garbage and alarm
         }
         c.alarms += dev.alarms;
         c.garbage_lines += dev.garbage_lines;
+        c.rejected += dev.rejected;
         c.delays += static_cast<int>(dev.byte_faults().delayed);
     }
     std::printf("soak grbl: %d trials, %d runs, %d resumes; faults: %d disconnects, %d stalls beyond the reply timeout, "
-                "%d short stalls, %d alarms (ALARM:3 + error:9), %d garbage lines, %d delayed bytes; %zu error replies seen; "
+                "%d short stalls, %d alarms (ALARM:3), %d lines rejected (error:20, send-response runs), %d garbage lines, %d delayed bytes; "
+                "%zu error replies sent by the device; "
                 "%zu G1 commands checked: %zu lost, %zu repeated; pen-down samples off the path: %zu (worst %.4f mm); "
                 "samples outside the work area: %zu\n",
-                c.trials, c.runs, c.resumes, c.disconnects, c.long_stalls, c.short_stalls, c.alarms, c.garbage_lines, c.delays,
+                c.trials, c.runs, c.resumes, c.disconnects, c.long_stalls, c.short_stalls, c.alarms, c.rejected, c.garbage_lines, c.delays,
                 c.errors_seen, c.commands, c.lost, c.repeated, off_path, worst_off_path, outside);
     CHECK(c.disconnects > 0);
     CHECK(c.long_stalls > 0);
     CHECK(c.alarms > 0);
     CHECK(c.garbage_lines > 0);
+    CHECK(c.rejected > 0);
+    CHECK(c.errors_seen >= static_cast<std::size_t>(c.rejected));
     CHECK(off_path == 0);
     CHECK(outside == 0);
 }
@@ -324,8 +371,8 @@ TEST_CASE("fault soak: GRBL plots through disconnects, stalls, garbage and alarm
 TEST_CASE("fault soak: the set-point link delivers every set-point once, in order, through 5 % frame loss and corruption and disconnects", "[soak]") {
     int trials = 0;
     std::uint64_t frames = 0, dropped = 0, corrupted = 0, duplicated = 0, disconnects = 0, retransmissions = 0;
-    std::size_t setpoints = 0, lost = 0, repeated = 0, wrong = 0;
-    for (unsigned seed = 1; seed <= 8; ++seed) {
+    std::size_t setpoints = 0, lost = 0, repeated = 0, wrong = 0, bytes_out = 0;
+    for (unsigned seed = 1; seed <= 24; ++seed) {
         ++trials;
         sim::SimArmOptions ao;
         ao.log = false;
@@ -373,6 +420,7 @@ TEST_CASE("fault soak: the set-point link delivers every set-point once, in orde
             }
             const auto out = host.poll(link.now());
             if (!out.empty()) link.write(std::string(out.begin(), out.end()));
+            bytes_out += out.size();
             const std::string rx = link.read(0.002);
             host.receive(std::span(reinterpret_cast<const std::uint8_t*>(rx.data()), rx.size()), link.now());
         }
@@ -407,9 +455,9 @@ TEST_CASE("fault soak: the set-point link delivers every set-point once, in orde
         disconnects += faulty.stats().disconnects;
         retransmissions += host.stats().retransmissions;
     }
-    std::printf("soak set-point link: %d trials, %zu set-points, %llu frames sent; faults: %llu bytes dropped, %llu corrupted, "
+    std::printf("soak set-point link: %d trials, %zu set-points, %llu frames (%zu bytes) sent; faults: %llu bytes dropped (random and into a dead link), %llu corrupted, "
                 "%llu duplicated, %llu disconnects; %llu go-back-N retransmissions; lost %zu, repeated %zu, wrong pen/position %zu\n",
-                trials, setpoints, static_cast<unsigned long long>(frames), static_cast<unsigned long long>(dropped),
+                trials, setpoints, static_cast<unsigned long long>(frames), bytes_out, static_cast<unsigned long long>(dropped),
                 static_cast<unsigned long long>(corrupted), static_cast<unsigned long long>(duplicated),
                 static_cast<unsigned long long>(disconnects), static_cast<unsigned long long>(retransmissions), lost, repeated, wrong);
     CHECK(lost == 0);

@@ -125,3 +125,10 @@ TEST_CASE("fuzz: <use> fan-out cannot expand an SVG exponentially", "[fuzz][svg]
     ok += "</svg>";
     CHECK(read_drawing(ok, "ok.svg", DrawingFormat::Svg).strokes.size() == 200);
 }
+
+TEST_CASE("fuzz: JSON number literals beyond double are InputErrors, not out_of_range", "[fuzz][json]") {
+    // fuzz_machine: nlohmann's parser throws out_of_range 406 (not a parse_error) for a literal such
+    // as 2e999; the readers caught only parse_error. Same check for the 000000book reader.
+    CHECK_THROWS_AS(read_drawing(R"({"gml": {"tag": 2e999}})", "fuzz.json", DrawingFormat::Json000000book), InputError);
+    CHECK_THROWS_AS(read_drawing(R"({"gml": -2e999})", "fuzz.json", DrawingFormat::Json000000book), InputError);
+}

@@ -42,7 +42,7 @@ json parse_body(std::string_view body) {
     json j;
     try {
         j = json::parse(body);
-    } catch (const json::parse_error& e) {
+    } catch (const json::exception& e) {  // parse_error, and out_of_range 406 for numbers beyond double
         fail("body", std::string("not valid JSON: ") + e.what());
     }
     if (!j.is_object()) fail("body", "must be a JSON object");
