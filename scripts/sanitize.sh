@@ -3,7 +3,8 @@
 # build directory (${SANITIZE_BUILD_DIR:-build-sanitize}): -DDUCTUS_SANITIZE=ON at -O1. UB aborts
 # (-fno-sanitize-recover), leaks fail. The ML training tests (ctest label "training": Catch tags
 # [train], [slow], [oneshot]) are left out: under ASan they alone would take longer than the rest of
-# the suite; they run in the normal pass. DUCTUS_SKIP_SANITIZE=1 skips this pass in scripts/test.sh.
+# the suite; they run in the normal pass. So does the browser test (a real Chromium driving the
+# studio; the studio API itself runs here through tests/tools). DUCTUS_SKIP_SANITIZE=1 skips this pass.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 dir=${SANITIZE_BUILD_DIR:-build-sanitize}
@@ -12,4 +13,4 @@ cmake -S . -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=None -DDUCTUS_SANITIZE=ON \
 cmake --build "$dir" -j "$(nproc)"
 export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:strict_string_checks=1:check_initialization_order=1}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
-ctest --test-dir "$dir" --output-on-failure -j "$(nproc)" --timeout 900 -LE training
+ctest --test-dir "$dir" --output-on-failure -j "$(nproc)" --timeout 900 -LE training -E "^browser:"
