@@ -2,8 +2,8 @@
 # The test suite again under AddressSanitizer + UndefinedBehaviorSanitizer (issue 11), in a second
 # build directory (${SANITIZE_BUILD_DIR:-build-sanitize}): -DDUCTUS_SANITIZE=ON at -O1. UB aborts
 # (-fno-sanitize-recover), leaks fail. The ML training tests (ctest label "training": Catch tags
-# [train], [slow], [oneshot]) are left out: under ASan they alone would take longer than the rest of
-# the suite; they run in the normal pass. So does the browser test (a real Chromium driving the
+# [train], [slow], [oneshot]) are left out to keep this pass inside the CI time budget (training is
+# compute-bound Eigen code, several times slower under ASan at -O1); they run in the normal pass. So does the browser test (a real Chromium driving the
 # studio; the studio API itself runs here through tests/tools). DUCTUS_SKIP_SANITIZE=1 skips this pass.
 set -euo pipefail
 cd "$(dirname "$0")/.."
