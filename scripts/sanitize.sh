@@ -11,6 +11,7 @@ dir=${SANITIZE_BUILD_DIR:-build-sanitize}
 cmake -S . -B "$dir" -G Ninja -DCMAKE_BUILD_TYPE=None -DDUCTUS_SANITIZE=ON \
   -DCMAKE_CXX_FLAGS="-O1 -g1" -DCMAKE_C_FLAGS="-O1 -g1" >/dev/null
 cmake --build "$dir" -j "$(nproc)"
-export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:strict_string_checks=1:check_initialization_order=1}
+# verify_asan_link_order=0: umockdev-run LD_PRELOADs its library ahead of the ASan runtime.
+export ASAN_OPTIONS=${ASAN_OPTIONS:-detect_leaks=1:strict_string_checks=1:check_initialization_order=1:verify_asan_link_order=0}
 export UBSAN_OPTIONS=${UBSAN_OPTIONS:-print_stacktrace=1:halt_on_error=1}
 ctest --test-dir "$dir" --output-on-failure -j "$(nproc)" --timeout 900 -LE training -E "^browser:"
