@@ -14,8 +14,8 @@ foreach(module planner motion firmware_link drivers sim tools)
       DUCTUS_SHARED_DATA_DIR="${DUCTUS_SHARED_DATA_DIR}" DUCTUS_SOURCE_DATA_DIR="${DUCTUS_SOURCE_DATA_DIR}"
       DUCTUS_BINARY="$<TARGET_FILE:ductus>")
     add_dependencies(test_${module} ductus)
-    # The ML training tests get the ctest label "training" (scripts/sanitize.sh leaves them out of the
-    # ASan/UBSan pass, where they take minutes); Catch tags [train], [slow], [oneshot] mark them.
+    # The ML training tests get the ctest label "training" (Catch tags [train], [slow], [oneshot]), so
+    # a pass can leave them out: ctest -LE training (scripts/sanitize.sh, SANITIZE_CTEST_ARGS).
     set(training_tests FALSE)
     foreach(source ${sources})
       file(STRINGS ${source} tagged REGEX "\\[(train|slow|oneshot)\\]")
