@@ -192,6 +192,8 @@ TEST_CASE("studio refuses bad requests with a 400 naming the field and stays up"
     CHECK(err("/api/stylise", json{{"plan", plan}, {"prime", "nothing"}}.dump()) == "prime");
     CHECK(err("/api/compile", json{{"plan", plan}, {"format", "pdf"}}.dump()) == "format");
     CHECK(err("/api/compile", json{{"plan", plan}, {"machine", "no-such-machine"}}.dump()) == "machine");
+    // Machine profiles by path are not read on a page's behalf: presets only.
+    CHECK(err("/api/compile", json{{"plan", plan}, {"machine", std::string(DUCTUS_SOURCE_DATA_DIR) + "/machines/grbl-z.json"}}.dump()) == "machine");
     CHECK(err("/api/load", R"({"text": 5})") == "text");
     CHECK(err("/api/load", R"({"text": "x", "format": "docx"})") == "format");
     // Sizes: 10 001 targets, a 5 MB body (400 from the API), a 12 MB body (refused by the server).
@@ -278,7 +280,7 @@ TEST_CASE("fuzz: a request whose error message quotes bytes that are not UTF-8 s
     // read: '\x81'") threw type_error 316 from dump() outside handle()'s try: std::terminate in the server.
     StudioProcess studio({"--sim-speed", "0"});
     const int port = studio.port();
-    for (const std::string body : {std::string("{\"a\": \x81}"), std::string("{\"name\": \"\xff\xfe.svg\", \"text\": \"<svg\"}")}) {
+    for (const std::string& body : {std::string("{\"a\": \x81}"), std::string("{\"name\": \"\xff\xfe.svg\", \"text\": \"<svg\"}")}) {
         const HttpResponse r = http_request(port, "POST", body.find("name") != std::string::npos ? "/api/load" : "/api/trajectory", body);
         CHECK(r.status == 400);
         const json j = json::parse(r.body);

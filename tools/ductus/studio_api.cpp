@@ -1,5 +1,6 @@
 #include "studio_api.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <exception>
 #include <optional>
@@ -268,9 +269,13 @@ StudioReply StudioApi::dispatch(std::string_view method, std::string_view path, 
         const json j = parse_body(body);
         const Plan plan = plan_field(j);
         const std::string machine_name = string_field(j, "machine", "");
-        const motion::MachineProfile machine = machine_name.empty() ? config_.machine : [&] {
+        const motion::MachineProfile machine = machine_name.empty() || machine_name == config_.machine.name ? config_.machine : [&] {
+            // A preset name only: a path from the page would let any local page read files.
+            const auto presets = motion::preset_names();
+            if (std::find(presets.begin(), presets.end(), machine_name) == presets.end())
+                fail("machine", "unknown machine '" + machine_name + "': the studio compiles for a preset or its own --machine");
             try {
-                return motion::load_machine(machine_name);
+                return motion::preset(machine_name);
             } catch (const InputError& e) {
                 fail("machine", e.what());
             }
