@@ -190,21 +190,23 @@ struct Piece {
 void emit_pieces(GcodeWriter& w, const std::vector<Piece>& pieces, const FirmwareLimits& lim, ProgramReport& r,
                  std::vector<Segment>& segments) {
     const double min_feed = kMinFeed / 60.0;
+    // Each chord as the firmware sees it (whole steps), computed once.
+    std::vector<FirmwareBlock> blocks(pieces.size());
+    for (std::size_t k = 0; k < pieces.size(); ++k)
+        blocks[k] = firmware_block({pieces[k].from.x, pieces[k].from.y, 0.0}, {pieces[k].to.x, pieces[k].to.y, 0.0}, lim);
     // Slower than the firmware's minimum feed over the steps it will actually move.
-    auto moved_mm = [&](const Piece& p) { return firmware_block({p.from.x, p.from.y, 0.0}, {p.to.x, p.to.y, 0.0}, lim).length; };
-    auto slow = [&](const Piece& p) {
-        if (p.length <= 0.0) return true;
-        const double steps_mm = moved_mm(p);
-        return steps_mm > 0.0 && steps_mm / p.seconds < min_feed;
+    auto slow = [&](std::size_t k) {
+        if (pieces[k].length <= 0.0) return true;
+        return blocks[k].length > 0.0 && blocks[k].length / pieces[k].seconds < min_feed;
     };
     std::vector<FirmwareBlock> run;
     std::vector<std::size_t> block_of;  // piece → its block in `run`
     std::size_t i = 0;
     while (i < pieces.size()) {
         const Piece& p = pieces[i];
-        const double moved = moved_mm(p);
+        const double moved = blocks[i].length;
         const bool moves = moved > 0.0;
-        if (slow(p) || !moves) {
+        if (slow(i) || !moves) {
             if (p.length <= 0.0) w.dwell(CommandKind::draw, p.seconds, true);
             else if (!moves) {
                 w.dropped_move(p.to, p.seconds, p.length / p.seconds);
@@ -224,9 +226,9 @@ void emit_pieces(GcodeWriter& w, const std::vector<Piece>& pieces, const Firmwar
         // The run starts with a chord that moves. A later chord of no whole step is dropped by the
         // firmware: its time goes to the next block that moves (at the end, to the one before).
         double pending_s = 0.0;
-        while (end < pieces.size() && !slow(pieces[end])) {
-            const Piece& q = pieces[end++];
-            FirmwareBlock b = firmware_block({q.from.x, q.from.y, 0.0}, {q.to.x, q.to.y, 0.0}, lim);
+        while (end < pieces.size() && !slow(end)) {
+            const Piece& q = pieces[end];
+            FirmwareBlock b = blocks[end++];
             if (b.length > 0.0) {
                 b.target_s = q.seconds + pending_s;
                 pending_s = 0.0;
