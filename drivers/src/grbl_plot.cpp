@@ -220,7 +220,16 @@ link::ResumePoint Session::locate(const Journal& j, const link::GrblStatus& st) 
             if (std::abs(states_[k].x - p.x) <= 0.02 && std::abs(states_[k].y - p.y) <= 0.02 && std::abs(states_[k].z - p.z) <= 0.02) {
                 if (k < lo) warn("the device is at the end of program line " + std::to_string(k) + ", before the journal's last acknowledged line " +
                                  std::to_string(lo) + " (it was reset with lines in its planner); resuming from there");
-                return link::ResumePoint{k, false, p};
+                // Near an end is not at it: a reset can stop the machine a step or two short (or step
+                // rounding put the end there). Finish the motion line that ends there from where the
+                // machine is; a move of no whole step costs nothing.
+                if (states_[k].same_place(link::GcodeState{.x = p.x, .y = p.y, .z = p.z, .spindle = states_[k].spindle}, 0.0015)) {
+                    return link::ResumePoint{k, false, p};
+                }
+                std::size_t last_motion = k;
+                while (last_motion > 0 && !link::gcode_is_motion(job_.lines[last_motion - 1])) --last_motion;
+                if (last_motion == 0) return link::ResumePoint{k, false, p};
+                return link::ResumePoint{last_motion - 1, true, p};
             }
         }
         if (auto mid = link::locate_resume_point(job_.lines, states_, wide, hi, p, 0.0); mid && mid->mid_line) {

@@ -49,7 +49,11 @@ void GrblStreamer::fail(std::string why) {
 void GrblStreamer::connected(double now) {
     events_.push_back({GrblEvent::Kind::Connected, -1, 0, version_, last_status_.value_or(GrblStatus{})});
     status_sent_at_ = now;  // the probe that got us here counts as the first status query
-    if (opt_.unlock_alarm && last_status_ && last_status_->base_state() == "Alarm") {
+    if (last_status_ && last_status_->base_state() == "Alarm") {
+        if (!opt_.unlock_alarm) {
+            fail("the device is in alarm state (unlock with $X or home with $H)");
+            return;
+        }
         internal_.push_back("$X");
         unlock_requested_ = true;
     }
@@ -97,9 +101,12 @@ void GrblStreamer::handle_line(std::string_view raw, double now) {
     if (phase_ == GrblPhase::Connecting) {
         // Whatever came before the welcome line (bootloader noise, a half line) is discarded.
         if (g.kind == GrblLineKind::Welcome) {
+            // Streaming at once would send G-code into a locked controller (error:9 for every
+            // line): ask for its state first, and connect on the answer.
             version_ = g.version;
             events_.push_back({GrblEvent::Kind::Welcome, -1, 0, g.text, {}});
-            connected(now);
+            welcomed_at_ = now;
+            last_probe_ = -1e9;
         } else if (g.kind == GrblLineKind::Status) {
             last_status_ = g.status;
             connected(now);
@@ -320,7 +327,11 @@ std::string GrblStreamer::poll(double now) {
                           opt_.connect_timeout_s);
             throw LinkTimeout(buf);
         }
-        if ((!opt_.wait_for_welcome || now - started_ >= opt_.welcome_wait_s) && now - last_probe_ >= 0.5) {
+        if (welcomed_at_ && now - *welcomed_at_ >= opt_.welcome_status_wait_s) {
+            connected(now);  // a welcome but no status report: stream, as a device without `?` would need
+            return out;
+        }
+        if ((welcomed_at_ || !opt_.wait_for_welcome || now - started_ >= opt_.welcome_wait_s) && now - last_probe_ >= 0.5) {
             out += '?';
             last_probe_ = now;
         }

@@ -48,6 +48,7 @@ struct PlotOptions {
     bool send_response = false;
     bool no_progress = false;
     bool adopt_settings = false;
+    bool unlock = false;
     double wait_for_device = -1;
     double timeout_s = 5.0;
     double connect_timeout_s = 10.0;
@@ -216,6 +217,7 @@ void run_plot(const PlotOptions& o) {
         job.options.send_response = o.send_response;
         job.options.reply_timeout_s = o.timeout_s;
         job.options.connect_timeout_s = o.connect_timeout_s;
+        job.options.unlock_alarm = o.unlock;
         job.stop_lines = grbl_stop_lines(m);
         job.journal_path = journal_path;
         job.header = header;
@@ -264,6 +266,9 @@ void run_plot(const PlotOptions& o) {
     }
     if (!r.completed) {
         std::string msg = r.failure.empty() ? "the plot did not complete" : r.failure;
+        if (!o.unlock && r.failure.find("in alarm state") != std::string::npos) {
+            msg += "; once the machine is safe to move from where it stands, --unlock sends $X";
+        }
         if (!journal_path.empty()) msg += "; continue with: ductus plot --resume " + journal_path;
         throw WorkError(msg);
     }
@@ -281,6 +286,7 @@ void setup_plot(CLI::App& root) {
     cmd->add_flag("--check", o->check, "Run the whole program in GRBL check mode ($C) first; plot only if it is clean");
     cmd->add_flag("--continue-on-error", o->continue_on_error, "Keep streaming after error:N (default: stop safely)");
     cmd->add_flag("--adopt-settings", o->adopt_settings, "Read the firmware's $$ first and plan with its rates, accelerations and junction deviation");
+    cmd->add_flag("--unlock", o->unlock, "GRBL: send $X if the controller is locked in Alarm at connect (after an alarm, or homing enabled but not run); its position must be right");
     cmd->add_flag("--send-response", o->send_response, "One line at a time instead of character counting");
     cmd->add_option("--timeout", o->timeout_s, "Seconds of silence from the device before giving up")->capture_default_str()->check(CLI::PositiveNumber);
     cmd->add_option("--connect-timeout", o->connect_timeout_s, "Seconds to wait for the device to answer at all")->capture_default_str()->check(CLI::PositiveNumber);

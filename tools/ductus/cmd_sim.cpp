@@ -41,6 +41,7 @@ struct ServeOptions {
     std::string machine;
     std::string log;
     std::string protocol = "framed";
+    bool homing = false;
     bool json = false;
 };
 
@@ -54,6 +55,7 @@ void run_serve(const ServeOptions& o) {
         const motion::MachineProfile m = motion::load_machine(o.machine.empty() ? "grbl-servo" : o.machine);
         sim::SimGrblOptions go = sim::grbl_options_for(m);
         go.log = want_log;
+        if (o.homing) go.settings.values[22] = 1.0;  // boots locked in Alarm until $H or $X, as GRBL does
         auto d = std::make_unique<sim::SimGrbl>(go);
         grbl = d.get();
         device = std::move(d);
@@ -93,10 +95,11 @@ void run_serve(const ServeOptions& o) {
     }
     if (o.json) {
         const auto& s = server.stats();
-        std::cout << nlohmann::json{{"device", o.kind}, {"pty", server.slave_path()}, {"bytes_in", s.bytes_in},
+        nlohmann::json summary{{"device", o.kind}, {"pty", server.slave_path()}, {"bytes_in", s.bytes_in},
                                     {"bytes_out", s.bytes_out}, {"connections", s.connections},
-                                    {"virtual_s", s.virtual_s}, {"real_s", s.real_s}}
-                         .dump()
+                                    {"virtual_s", s.virtual_s}, {"real_s", s.real_s}};
+        if (grbl != nullptr) summary["state"] = grbl->state_name();
+        std::cout << summary.dump()
                   << std::endl;
     }
 }
@@ -198,7 +201,8 @@ void setup_sim(CLI::App& root) {
     serve->add_option("--log", so->log, "Write the 1 kHz motion log (t,x,y,z,pen,speed CSV) here on exit");
     serve->add_option("--protocol", so->protocol, "arm: framed (firmware_link's binary frames) or line (checksummed text)")
         ->capture_default_str()->check(CLI::IsMember({"framed", "line"}));
-    serve->add_flag("--json", so->json, "Print a JSON summary on exit");
+    serve->add_flag("--homing", so->homing, "grbl: homing enabled ($22=1): the device starts locked in Alarm until $H or $X");
+    serve->add_flag("--json", so->json, "Print a JSON summary on exit (with grbl, its final state)");
     serve->callback([so] { run_serve(*so); });
 
     auto ro = std::make_shared<RunOptions>();

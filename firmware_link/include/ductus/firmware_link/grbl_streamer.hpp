@@ -31,6 +31,9 @@ struct GrblStreamerOptions {
     bool wait_for_welcome = false;     ///< a real Arduino resets on open: wait for its welcome before probing
     double welcome_wait_s = 2.5;
     double connect_timeout_s = 10.0;   ///< no welcome and no status report by then → LinkTimeout
+    /// After a welcome line, how long to wait for the status report that tells Idle from Alarm
+    /// (a GRBL that boots locked prints its welcome like any other) before streaming anyway.
+    double welcome_status_wait_s = 1.0;
     double reply_timeout_s = 5.0;      ///< nothing at all received this long while waiting → LinkTimeout
     /// Hold back a line whose end state equals that of a line still in flight, so that after a
     /// disconnect the device's position names exactly one line (0 disables).
@@ -132,6 +135,7 @@ private:
     double started_, last_rx_, last_probe_ = -1e9, status_sent_at_ = -1e9, last_ack_at_ = -1e9;
     bool status_outstanding_ = false, idle_confirmed_ = false, expecting_reset_ = false;
     bool unlock_requested_ = false;  ///< $X queued once for unlock_alarm
+    std::optional<double> welcomed_at_;  ///< welcome seen while connecting; waiting for its status report
     std::deque<std::string> internal_;  // $$, $C, $X waiting to go out
     std::vector<GrblEvent> events_;
 };

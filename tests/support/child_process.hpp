@@ -1,0 +1,85 @@
+#pragma once
+// A child process for end-to-end tests (a simulator, a plot): fork/exec, stdin from a pipe we keep,
+// stdout/stderr to files, stopped by PID; every wait bounded.
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <catch2/catch.hpp>
+
+#include <chrono>
+#include <functional>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace ductus::test {
+
+class Child {
+public:
+    Child(const Child&) = delete;
+    Child& operator=(const Child&) = delete;
+    /// argv[0] is the binary; stdin from a pipe we keep, stdout/stderr to files.
+    Child(std::vector<std::string> args, const std::string& out, const std::string& err) {
+        int p[2];
+        REQUIRE(::pipe(p) == 0);
+        pid_ = ::fork();
+        REQUIRE(pid_ >= 0);
+        if (pid_ == 0) {
+            ::dup2(p[0], 0);
+            ::close(p[1]);
+            const int o = ::open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+            const int e = ::open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+            ::dup2(o, 1);
+            ::dup2(e, 2);
+            std::vector<char*> argv;
+            for (auto& a : args) argv.push_back(a.data());
+            argv.push_back(nullptr);
+            ::signal(SIGINT, SIG_DFL);
+            ::signal(SIGTERM, SIG_DFL);
+            ::execv(argv[0], argv.data());
+            ::_exit(127);
+        }
+        ::close(p[0]);
+        stdin_ = p[1];
+    }
+    ~Child() {
+        if (stdin_ >= 0) ::close(stdin_);
+        if (!done_) {
+            ::kill(pid_, SIGKILL);
+            ::waitpid(pid_, nullptr, 0);
+        }
+    }
+    void say(const std::string& s) { REQUIRE(::write(stdin_, s.data(), s.size()) == static_cast<ssize_t>(s.size())); }
+    void signal(int sig) { ::kill(pid_, sig); }
+    /// Exit code, or −1 if it did not end within timeout_s.
+    int wait(double timeout_s) {
+        const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+        while (std::chrono::steady_clock::now() < end) {
+            int status = 0;
+            if (::waitpid(pid_, &status, WNOHANG) == pid_) {
+                done_ = true;
+                return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+            }
+            std::this_thread::sleep_for(std::chrono::milliseconds(10));
+        }
+        return -1;
+    }
+
+private:
+    pid_t pid_ = -1;
+    int stdin_ = -1;
+    bool done_ = false;
+};
+
+inline bool wait_for(const std::function<bool()>& cond, double timeout_s) {
+    const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+    while (std::chrono::steady_clock::now() < end) {
+        if (cond()) return true;
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    return false;
+}
+
+}  // namespace ductus::test
