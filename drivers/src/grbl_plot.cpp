@@ -258,7 +258,6 @@ void Session::stop_safely(GrblStreamer& s, const std::string& why) {
     mo.wait_for_welcome = false;
     GrblStreamer monitor({}, mo, t0);
     const bool use_monitor = s.finished();
-    GrblStreamer& w = use_monitor ? monitor : s;
     if (use_monitor) {
         t_.write("!");
     } else {
@@ -266,6 +265,9 @@ void Session::stop_safely(GrblStreamer& s, const std::string& why) {
         s.stop();
     }
     while (true) {
+        // The streamer may fail while the machine slows down (the last lines behind an error are
+        // answered): from then on the monitor asks for the reports.
+        GrblStreamer& w = s.finished() ? monitor : s;
         cycle(w);
         const auto& st = w.last_status();
         // A report to a query sent after the hold: at rest when it says Hold:0 (or Idle).
@@ -274,6 +276,7 @@ void Session::stop_safely(GrblStreamer& s, const std::string& why) {
         if (clock_.now() - t0 > job_.hold_timeout_s) throw link::LinkTimeout("the machine did not come to a stop within the hold timeout");
     }
     // 2. Where did it stop? Record it so --resume continues from exactly there.
+    const GrblStreamer& w = s.finished() ? monitor : s;
     if (w.last_status() && s.alarms() == 0) {
         const auto pos = work_position(*w.last_status(), wco_);
         const std::size_t lo = lower_bound_executed();
@@ -393,8 +396,11 @@ PlotResult Session::run() {
                     for (const auto& w : hooks_.check_settings(s.settings())) warn(w);
                 }
             }
-            if (s.phase() == link::GrblPhase::Failed && s.alarms() == 0 && s.errors() > 0 && !result_.aborted) {
-                // Stop on error: the pen must not stay down; keep the journal for a resume.
+            if (s.alarms() == 0 && s.errors() > 0 && !job_.options.continue_on_error && !result_.aborted) {
+                // Stop on error: the pen must not stay down; keep the journal for a resume. At once, not
+                // after the lines behind the rejected one are answered: GRBL's planner runs behind its
+                // parser, so a hold now usually stops the machine before it reaches the rejected line,
+                // and the reset then drops everything after it (the resume sends it all again, in order).
                 const std::string why = s.failure();
                 stop_safely(s, why);
                 break;

@@ -160,6 +160,11 @@ std::optional<GrblStatus> parse_grbl_status(std::string_view report) {
             if (parse_int(val, n)) st.line_number = n;
         }
     }
+    // GRBL 1.1 reports one of its states and always a position: a report without them was garbled
+    // on the line, and a default (0, 0, 0) would be taken for where the machine is.
+    static constexpr std::array<std::string_view, 9> kStates = {"Idle", "Run", "Hold", "Jog", "Alarm", "Door", "Check", "Home", "Sleep"};
+    if (std::find(kStates.begin(), kStates.end(), st.base_state()) == kStates.end()) return std::nullopt;
+    if (!st.mpos && !st.wpos) return std::nullopt;
     return st;
 }
 

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <cstdlib>
 
 namespace ductus::link {
 
@@ -122,6 +123,7 @@ void GrblStreamer::handle_line(std::string_view raw, double now) {
         }
         const InFlight f = in_flight_.front();
         in_flight_.pop_front();
+        idle_with_lines_since_.reset();
         in_flight_bytes_ -= f.bytes;
         const bool error = g.kind == GrblLineKind::Error;
         if (f.internal) {
@@ -202,6 +204,11 @@ void GrblStreamer::handle_line(std::string_view raw, double now) {
         status_outstanding_ = false;
         events_.push_back({GrblEvent::Kind::Status, -1, 0, g.text, g.status});
         const std::string st = g.status.base_state();
+        if (st != "Idle" || in_flight_.empty()) {
+            idle_with_lines_since_.reset();
+        } else if (!idle_with_lines_since_) {
+            idle_with_lines_since_ = now;
+        }
         const bool unlocking = std::find(internal_.begin(), internal_.end(), "$X") != internal_.end() ||
                                (!in_flight_.empty() && in_flight_.front().text == "$X");
         if (st == "Alarm" && !expecting_reset_ && !unlocking && phase_ != GrblPhase::Failed && opt_.unlock_alarm &&
@@ -344,6 +351,14 @@ std::string GrblStreamer::poll(double now) {
                       now - last_rx_, in_flight_.size());
         throw LinkTimeout(buf);
     }
+    if (idle_with_lines_since_ && !in_flight_.empty() && now - *idle_with_lines_since_ > opt_.reply_timeout_s + dwell_in_flight_s()) {
+        // Status reports keep coming, so the silence check above never fires: an `ok` lost or
+        // garbled on the line (or a line the device never got) would otherwise wait forever.
+        char buf[220];
+        std::snprintf(buf, sizeof buf, "the device has been Idle for %.1f s with %zu line(s) unanswered: an answer was lost or "
+                      "garbled on the line (or the device never got the line)", now - *idle_with_lines_since_, in_flight_.size());
+        throw LinkTimeout(buf);
+    }
     if (now - status_sent_at_ >= opt_.status_interval_s && (!status_outstanding_ || now - status_sent_at_ > 1.0)) {
         out += '?';
         status_outstanding_ = true;
@@ -351,6 +366,16 @@ std::string GrblStreamer::poll(double now) {
     }
     fill(out);
     return out;
+}
+
+double GrblStreamer::dwell_in_flight_s() const {
+    double total = 0;
+    for (const auto& f : in_flight_) {
+        const std::string c = grbl_canonical_length_text(f.text);
+        if (!c.starts_with("G4")) continue;
+        if (const auto p = c.find('P'); p != std::string::npos) total += std::max(0.0, std::atof(c.c_str() + p + 1));
+    }
+    return total;
 }
 
 std::vector<GrblEvent> GrblStreamer::take_events() {

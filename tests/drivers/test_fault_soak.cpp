@@ -36,7 +36,7 @@ namespace {
 
 struct Counts {
     int trials = 0, runs = 0, resumes = 0;
-    int disconnects = 0, long_stalls = 0, short_stalls = 0, alarms = 0, garbage_lines = 0, delays = 0, rejected = 0;
+    int disconnects = 0, long_stalls = 0, short_stalls = 0, alarms = 0, garbage_lines = 0, delays = 0, rejected = 0, rejected_counting = 0, garbled_bytes = 0;
     std::size_t commands = 0, lost = 0, repeated = 0, errors_seen = 0;
 };
 
@@ -81,8 +81,7 @@ public:
         }
         std::string in(bytes);
         // A GRBL error: from `reject_at` on, the first line starting with 'G' gets an unsupported
-        // word instead ('U'), so the device answers error:20 and runs nothing of it (used in
-        // send-response mode, where nothing after it is in flight).
+        // word instead ('U'), so the device answers error:20 and runs nothing of it.
         for (char& ch : in) {
             if (at_line_start_ && ch == 'G' && reject_at >= 0 && t_ >= reject_at) {
                 ch = 'U';
@@ -112,9 +111,17 @@ public:
         }
         faulty_.advance_to(faulty_.now() + dt);
         std::string out = faulty_.take_output();
-        // Noise between lines: bytes that are no GRBL message (first byte ≥ 0x80), then CR LF.
+        // Noise inside lines: now and then a byte of the device's line is hit (a letter or symbol,
+        // never a digit: GRBL has no checksum, a changed digit would be a plausible wrong number).
+        // A garbled `ok` is an answer lost. Noise between lines: bytes that are no GRBL message
+        // (first byte ≥ 0x80), then CR LF.
         std::string noisy;
-        for (const char c : out) {
+        for (char c : out) {
+            if (c != '\n' && c != '\r' && std::uniform_real_distribution<double>(0, 1)(rng_) < garbled_byte_rate) {
+                static constexpr char kNoise[] = "#%&*@^`~qwzQWZ\x95\xb7\xfe";
+                c = kNoise[rng_() % (sizeof kNoise - 1)];
+                ++garbled_bytes;
+            }
             noisy += c;
             if (c == '\n' && std::uniform_real_distribution<double>(0, 1)(rng_) < garbage_rate) {
                 const int n = 1 + static_cast<int>(rng_() % 12);
@@ -143,9 +150,10 @@ public:
     [[nodiscard]] const sim::FaultStats& byte_faults() const { return faulty_.stats(); }
 
     double garbage_rate = 0.0;
+    double garbled_byte_rate = 0.0;
     bool trace_bytes = false;
     double reject_at = -1;
-    int alarms = 0, garbage_lines = 0, rejected = 0;
+    int alarms = 0, garbage_lines = 0, rejected = 0, garbled_bytes = 0;
 
 private:
     [[nodiscard]] bool frozen() const { return t_ >= stall_from_ && t_ < stall_until_; }
@@ -193,6 +201,7 @@ TEST_CASE("fault soak: GRBL plots through disconnects, stalls, garbage and alarm
         fo.delay_s = 0.25;
         SoakGrbl dev(grbl, fo, seed);
         dev.garbage_rate = 0.02;
+        dev.garbled_byte_rate = 0.0005;
         dev.trace_bytes = std::getenv("SOAK_TRACE_BYTES") != nullptr;
         VirtualClock clock;
         const std::string journal = dir.file("soak" + std::to_string(seed) + ".journal");
@@ -207,7 +216,9 @@ TEST_CASE("fault soak: GRBL plots through disconnects, stalls, garbage and alarm
             if (run < 3) {
                 switch (rng() % 6) {
                 case 5:
-                    job_send_response = true;
+                    // Half in send-response mode (nothing after the line is in flight), half character
+                    // counting (lines after it are already in the device's buffer and planner).
+                    job_send_response = rng() % 2 == 0;
                     dev.reject_at = clock.now() + 0.5 + ms(4000);
                     break;
                 case 0: lo.break_after_bytes = 1 + rng() % total_bytes; break;
@@ -218,6 +229,7 @@ TEST_CASE("fault soak: GRBL plots through disconnects, stalls, garbage and alarm
                 }
             } else {
                 dev.garbage_rate = 0;
+                dev.garbled_byte_rate = 0;
             }
             LoopbackTransport t(dev, clock, lo);
             GrblPlotJob job;
@@ -230,6 +242,7 @@ TEST_CASE("fault soak: GRBL plots through disconnects, stalls, garbage and alarm
             // After an alarm the operator checks the machine and allows the unlock ($X) for the resume.
             // (The consent stands until the plot is done: the resume itself may be cut off again.)
             job.options.unlock_alarm = after_alarm;
+            const int rejected_before = dev.rejected;
             if (std::getenv("SOAK_TRACE")) std::fprintf(stderr, "seed %u run %d: break %ld at %.3f\n", seed, run, lo.break_after_bytes ? static_cast<long>(*lo.break_after_bytes) : -1L, clock.now());
             try {
                 PlotHooks hooks;
@@ -250,6 +263,7 @@ TEST_CASE("fault soak: GRBL plots through disconnects, stalls, garbage and alarm
             } catch (const WorkError& e) {
                 FAIL("seed " << seed << " run " << run << " (after alarm: " << job.options.unlock_alarm << "): " << e.what());
             }
+            if (!job_send_response) c.rejected_counting += dev.rejected - rejected_before;
             if (!completed) {
                 resume = read_journal(journal);
                 if (std::getenv("SOAK_TRACE")) {
@@ -348,21 +362,25 @@ TEST_CASE("fault soak: GRBL plots through disconnects, stalls, garbage and alarm
         }
         c.alarms += dev.alarms;
         c.garbage_lines += dev.garbage_lines;
+        c.garbled_bytes += dev.garbled_bytes;
         c.rejected += dev.rejected;
         c.delays += static_cast<int>(dev.byte_faults().delayed);
     }
     std::printf("soak grbl: %d trials, %d runs, %d resumes; faults: %d disconnects, %d stalls beyond the reply timeout, "
-                "%d short stalls, %d alarms (ALARM:3), %d lines rejected (error:20, send-response runs), %d garbage lines, %d delayed bytes; "
+                "%d short stalls, %d alarms (ALARM:3), %d lines rejected (error:20; %d while character counting), %d garbage lines, %d bytes garbled inside lines, %d delayed bytes; "
                 "%zu error replies sent by the device; "
                 "%zu G1 commands checked: %zu lost, %zu repeated; pen-down samples off the path: %zu (worst %.4f mm); "
                 "samples outside the work area: %zu\n",
-                c.trials, c.runs, c.resumes, c.disconnects, c.long_stalls, c.short_stalls, c.alarms, c.rejected, c.garbage_lines, c.delays,
+                c.trials, c.runs, c.resumes, c.disconnects, c.long_stalls, c.short_stalls, c.alarms, c.rejected, c.rejected_counting, c.garbage_lines, c.garbled_bytes, c.delays,
                 c.errors_seen, c.commands, c.lost, c.repeated, off_path, worst_off_path, outside);
     CHECK(c.disconnects > 0);
     CHECK(c.long_stalls > 0);
     CHECK(c.alarms > 0);
     CHECK(c.garbage_lines > 0);
+    CHECK(c.garbled_bytes > 0);
     CHECK(c.rejected > 0);
+    CHECK(c.rejected_counting > 0);
+    CHECK(c.rejected_counting < c.rejected);
     CHECK(c.errors_seen >= static_cast<std::size_t>(c.rejected));
     CHECK(off_path == 0);
     CHECK(outside == 0);

@@ -24,7 +24,28 @@ namespace {
 struct Adapter : LoopbackDevice {
     explicit Adapter(sim::SimGrbl& g) : grbl(g) {}
     void receive(std::string_view b) override {
-        if (!frozen) grbl.receive(b);
+        if (frozen) return;
+        if (reject.empty() && line.empty()) {
+            grbl.receive(b);
+            return;
+        }
+        // The line `reject` gets an unsupported word in front (error:20), once. Lines are passed on
+        // whole (GRBL acts on a line only at its end anyway); real-time bytes at once.
+        for (const char c : b) {
+            if (c == '?' || c == '!' || c == '~' || c == '\x18') {
+                if (c == '\x18') line.clear();  // a reset drops the half line
+                grbl.receive(std::string(1, c));
+                continue;
+            }
+            line += c;
+            if (c != '\n') continue;
+            if (!reject.empty() && line == reject + "\n") {
+                line[0] = 'U';  // "U1 X… Y…": an unsupported word
+                reject.clear();
+            }
+            grbl.receive(line);
+            line.clear();
+        }
     }
     std::string advance(double dt) override {
         if (frozen) return {};
@@ -39,6 +60,7 @@ struct Adapter : LoopbackDevice {
     }
     sim::SimGrbl& grbl;
     bool frozen = false;
+    std::string reject, line;
     int reset_after_g1 = 0;
     double reset_at = -1;
 };
@@ -59,6 +81,47 @@ std::vector<std::string> strokes_program() {
     }
     l.emplace_back("G0 X0 Y0");
     return l;
+}
+
+/// Each G1's end reached exactly once with the pen down (the 1 kHz log): nothing lost, nothing twice.
+void check_each_g1_end_reached_once(const std::vector<std::string>& program, const sim::SimGrbl& grbl) {
+    const auto states = link::gcode_states(program);
+    const auto& samples = grbl.log().samples;
+    for (std::size_t k = 0; k < program.size(); ++k) {
+        if (!program[k].starts_with("G1")) continue;
+        int visits = 0;
+        bool near = false;
+        for (const auto& s : samples) {
+            const bool now_near = std::hypot(s.x - states[k + 1].x, s.y - states[k + 1].y) < 0.06 && s.pen;
+            if (now_near && !near) ++visits;
+            near = now_near;
+        }
+        INFO("line " << k + 1 << ": " << program[k]);
+        CHECK(visits == 1);
+    }
+}
+
+double distance_to_segment(double px, double py, const link::GcodeState& a, const link::GcodeState& b) {
+    const double dx = b.x - a.x, dy = b.y - a.y, len2 = dx * dx + dy * dy;
+    const double u = len2 > 0 ? std::clamp(((px - a.x) * dx + (py - a.y) * dy) / len2, 0.0, 1.0) : 0.0;
+    return std::hypot(a.x + u * dx - px, a.y + u * dy - py);
+}
+
+/// Every pen-down sample within 0.05 mm of a planned pen-down segment.
+void check_pen_down_on_path(const std::vector<std::string>& program, const sim::SimGrbl& grbl) {
+    const auto states = link::gcode_states(program);
+    double worst = 0;
+    for (const auto& s : grbl.log().samples) {
+        if (!s.pen) continue;
+        double best = 1e9;
+        for (std::size_t k = 0; k < program.size(); ++k) {
+            if (link::gcode_is_motion(program[k]) && states[k + 1].spindle > 0) {
+                best = std::min(best, distance_to_segment(s.x, s.y, states[k], states[k + 1]));
+            }
+        }
+        worst = std::max(worst, best);
+    }
+    CHECK(worst < 0.05);
 }
 
 GrblPlotJob job_for(const std::vector<std::string>& program, const std::string& journal) {
@@ -151,18 +214,62 @@ TEST_CASE("soak: after a reset while drawing (ALARM:3), an unlocking resume find
         INFO("reset after " << after << " G1 lines: " << r.failure);
         REQUIRE(r.completed);
         // Every G1 line's end was reached exactly once after the reset or before it, never both.
-        const auto& samples = grbl.log().samples;
-        for (std::size_t k = 0; k < program.size(); ++k) {
-            if (!program[k].starts_with("G1")) continue;
-            int visits = 0;
-            bool near = false;
-            for (const auto& s : samples) {
-                const bool now_near = std::hypot(s.x - states[k + 1].x, s.y - states[k + 1].y) < 0.06 && s.pen;
-                if (now_near && !near) ++visits;
-                near = now_near;
-            }
-            INFO("line " << k + 1 << ": " << program[k]);
-            CHECK(visits == 1);
-        }
+        check_each_g1_end_reached_once(program, grbl);
     }
+}
+
+TEST_CASE("soak: a line rejected while character counting is caught by a hold before the machine reaches it", "[soak][resume]") {
+    // With character counting, the lines after a rejected one are already in GRBL's buffer and would
+    // run without it (the pen drawing a chord that is not in the drawing). The session holds as soon
+    // as the error arrives: the planner runs behind the parser, so the machine stops before the
+    // rejected line, the reset drops what follows, and the resume sends it all again, in order.
+    // The hardest case is the first G1 after a pen-down dwell: the planner is empty there.
+    const auto m = motion::load_machine("grbl-servo");
+    const auto program = strokes_program();
+    for (const std::size_t rejected : {5u, 10u, 16u, 22u}) {  // first, middle and last G1 of stroke 1; first of stroke 2
+        REQUIRE(program[rejected].starts_with("G1"));
+        sim::SimGrbl grbl(sim::grbl_options_for(m));
+        Adapter dev(grbl);
+        dev.reject = program[rejected];
+        VirtualClock clock;
+        test::TempDir dir;
+        const std::string journal = dir.file("reject.journal");
+        {
+            LoopbackTransport t(dev, clock, {0.001, 115200.0, {}});
+            const PlotResult r = plot_grbl(t, clock, job_for(program, journal));
+            INFO("rejected line " << rejected + 1 << ": " << r.failure);
+            REQUIRE_FALSE(r.completed);
+            CHECK(r.aborted);
+            CHECK(r.errors == 1);
+            CHECK(r.failure.find("program line " + std::to_string(rejected + 1) + ": error:20") != std::string::npos);
+            REQUIRE(r.stopped_at);
+            CHECK(r.stopped_at->line <= rejected);
+        }
+        CHECK(dev.reject.empty());
+        LoopbackTransport t(dev, clock, {0.001, 115200.0, {}});
+        GrblPlotJob job = job_for(program, journal);
+        job.resume = read_journal(journal);
+        const PlotResult r = plot_grbl(t, clock, job);
+        INFO("rejected line " << rejected + 1 << ": " << r.failure);
+        REQUIRE(r.completed);
+        check_each_g1_end_reached_once(program, grbl);
+        check_pen_down_on_path(program, grbl);
+    }
+}
+
+TEST_CASE("soak: a long dwell (GRBL reports Idle) is not taken for a lost answer", "[soak]") {
+    // The streamer gives up when the device stays Idle with lines unanswered for the reply timeout
+    // (an `ok` garbled on the line); SimGrbl, like GRBL, reports Idle during G4, so the dwells in
+    // flight extend that time.
+    const auto m = motion::load_machine("grbl-servo");
+    sim::SimGrbl grbl(sim::grbl_options_for(m));
+    Adapter dev(grbl);
+    VirtualClock clock;
+    test::TempDir dir;
+    const std::vector<std::string> program = {"G21 G90", "M5", "G0 X10 Y10", "M3 S1000", "G4 P8", "G1 X12 Y10 F600", "M5", "G0 X0 Y0"};
+    LoopbackTransport t(dev, clock, {0.001, 115200.0, {}});
+    const PlotResult r = plot_grbl(t, clock, job_for(program, dir.file("dwell.journal")));
+    INFO(r.failure);
+    CHECK(r.completed);
+    CHECK(r.duration_s > 8);
 }

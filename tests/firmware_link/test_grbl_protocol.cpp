@@ -43,6 +43,19 @@ TEST_CASE("status reports are parsed") {
     REQUIRE(l.status.wco);
     CHECK(l.status.wco->y == Approx(2));
     CHECK(parse_grbl_line("<Idle|MPos:1,x,3>").kind == GrblLineKind::Other);
+    CHECK(parse_grbl_line("<Idle|WPos:1,2,3|FS:0,0>").kind == GrblLineKind::Status);
+    for (const auto s : {"<Door:1|MPos:0,0,0>", "<Jog|MPos:0,0,0>", "<Sleep|MPos:0,0,0>", "<Home|MPos:0,0,0>", "<Check|MPos:0,0,0>"}) {
+        CHECK(parse_grbl_line(s).kind == GrblLineKind::Status);
+    }
+}
+
+TEST_CASE("status reports garbled on the line are not taken for positions (the fault soak's garbled bytes)") {
+    // Without a position field the report used to read as (0, 0, 0): a stop "placed" at the origin.
+    CHECK(parse_grbl_line("<Idle|MPo#:105.415,175.583,0.000|FS:0,0>").kind == GrblLineKind::Other);
+    CHECK(parse_grbl_line("<Idle|FS:0,0>").kind == GrblLineKind::Other);
+    // A state GRBL does not have.
+    CHECK(parse_grbl_line("<Id#e|MPos:1.000,2.000,0.000|FS:0,0>").kind == GrblLineKind::Other);
+    CHECK(parse_grbl_line("<|MPos:1.000,2.000,0.000>").kind == GrblLineKind::Other);
 }
 
 TEST_CASE("line length and synchronous commands follow GRBL's rules") {

@@ -211,3 +211,34 @@ TEST_CASE("a silent device times out with a clear error") {
         CHECK(clock.now() < 11);
     }
 }
+
+TEST_CASE("an answer lost on the line times out while the device reports Idle, instead of waiting forever") {
+    // Status reports keep arriving, so silence never shows; the device is Idle with a line unanswered.
+    struct LosesAnOk : test::FakeGrbl {
+        int oks = 0;
+        std::string advance(double dt) override {
+            std::string out = test::FakeGrbl::advance(dt);
+            for (auto at = out.find("ok\r\n"); at != std::string::npos; at = out.find("ok\r\n", at + 1)) {
+                if (++oks == 9) {
+                    out[at] = '#';  // "#k": not an answer
+                    break;
+                }
+            }
+            return out;
+        }
+    } dev;
+    drivers::VirtualClock clock;
+    drivers::LoopbackTransport t(dev, clock);
+    const auto program = test::random_plot_program(3, 2, 6);
+    GrblStreamerOptions o;
+    o.read_settings = false;
+    GrblStreamer s(to_stream(program), o, clock.now());
+    try {
+        run(s, t, clock, 600);
+        FAIL("no timeout");
+    } catch (const LinkTimeout& e) {
+        CHECK(std::string(e.what()).find("Idle") != std::string::npos);
+        CHECK(std::string(e.what()).find("unanswered") != std::string::npos);
+        CHECK(clock.now() < 60);  // the drawing takes seconds; the timeout 5 s of Idle after it
+    }
+}

@@ -35,6 +35,7 @@ struct GrblStreamerOptions {
     /// (a GRBL that boots locked prints its welcome like any other) before streaming anyway.
     double welcome_status_wait_s = 1.0;
     double reply_timeout_s = 5.0;      ///< nothing at all received this long while waiting → LinkTimeout
+                                       ///< (also: Idle this long, plus dwells, with lines unanswered)
     /// Hold back a line whose end state equals that of a line still in flight, so that after a
     /// disconnect the device's position names exactly one line (0 disables).
     double distinct_tol_mm = 0.05;
@@ -135,7 +136,9 @@ private:
     double started_, last_rx_, last_probe_ = -1e9, status_sent_at_ = -1e9, last_ack_at_ = -1e9;
     bool status_outstanding_ = false, idle_confirmed_ = false, expecting_reset_ = false;
     bool unlock_requested_ = false;  ///< $X queued once for unlock_alarm
-    std::optional<double> welcomed_at_;  ///< welcome seen while connecting; waiting for its status report
+    std::optional<double> welcomed_at_;
+    std::optional<double> idle_with_lines_since_;  ///< Idle reported while lines await their answers
+    [[nodiscard]] double dwell_in_flight_s() const;  ///< welcome seen while connecting; waiting for its status report
     std::deque<std::string> internal_;  // $$, $C, $X waiting to go out
     std::vector<GrblEvent> events_;
 };
