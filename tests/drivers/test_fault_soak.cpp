@@ -14,6 +14,7 @@
 #include <map>
 #include <random>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "ductus/drivers/grbl_plot.hpp"
@@ -36,7 +37,7 @@ namespace {
 
 struct Counts {
     int trials = 0, runs = 0, resumes = 0;
-    int disconnects = 0, long_stalls = 0, short_stalls = 0, alarms = 0, garbage_lines = 0, delays = 0, rejected = 0, rejected_counting = 0, garbled_bytes = 0;
+    int disconnects = 0, long_stalls = 0, short_stalls = 0, alarms = 0, garbage_lines = 0, delays = 0, rejected = 0, rejected_counting = 0, garbled_bytes = 0, lost_answers = 0;
     std::size_t commands = 0, lost = 0, repeated = 0, errors_seen = 0;
 };
 
@@ -258,8 +259,9 @@ TEST_CASE("fault soak: GRBL plots through disconnects, stalls, garbage and alarm
                 }
             } catch (const TransportClosed&) {
                 ++c.disconnects;
-            } catch (const link::LinkTimeout&) {
+            } catch (const link::LinkTimeout& e) {
                 ++c.long_stalls;
+                if (std::string_view(e.what()).find("unanswered") != std::string_view::npos) ++c.lost_answers;
             } catch (const WorkError& e) {
                 FAIL("seed " << seed << " run " << run << " (after alarm: " << job.options.unlock_alarm << "): " << e.what());
             }
@@ -366,18 +368,19 @@ TEST_CASE("fault soak: GRBL plots through disconnects, stalls, garbage and alarm
         c.rejected += dev.rejected;
         c.delays += static_cast<int>(dev.byte_faults().delayed);
     }
-    std::printf("soak grbl: %d trials, %d runs, %d resumes; faults: %d disconnects, %d stalls beyond the reply timeout, "
+    std::printf("soak grbl: %d trials, %d runs, %d resumes; faults: %d disconnects, %d stalls beyond the reply timeout (%d of them answers lost to garbling), "
                 "%d short stalls, %d alarms (ALARM:3), %d lines rejected (error:20; %d while character counting), %d garbage lines, %d bytes garbled inside lines, %d delayed bytes; "
                 "%zu error replies sent by the device; "
                 "%zu G1 commands checked: %zu lost, %zu repeated; pen-down samples off the path: %zu (worst %.4f mm); "
                 "samples outside the work area: %zu\n",
-                c.trials, c.runs, c.resumes, c.disconnects, c.long_stalls, c.short_stalls, c.alarms, c.rejected, c.rejected_counting, c.garbage_lines, c.garbled_bytes, c.delays,
+                c.trials, c.runs, c.resumes, c.disconnects, c.long_stalls, c.lost_answers, c.short_stalls, c.alarms, c.rejected, c.rejected_counting, c.garbage_lines, c.garbled_bytes, c.delays,
                 c.errors_seen, c.commands, c.lost, c.repeated, off_path, worst_off_path, outside);
     CHECK(c.disconnects > 0);
     CHECK(c.long_stalls > 0);
     CHECK(c.alarms > 0);
     CHECK(c.garbage_lines > 0);
     CHECK(c.garbled_bytes > 0);
+    CHECK(c.lost_answers > 0);
     CHECK(c.rejected > 0);
     CHECK(c.rejected_counting > 0);
     CHECK(c.rejected_counting < c.rejected);
