@@ -184,8 +184,8 @@ std::vector<VtpPoint> sample_points(Model& model, const TargetSampleOptions& o) 
     float x[3];
     std::vector<VtpPoint> out;
     out.reserve(o.targets);
-    if (o.prime != nullptr) {
-        for (const VtpPoint& p : vtp_points(*o.prime)) {
+    if (!o.primes.empty()) {
+        for (const VtpPoint& p : chain_points(o.primes)) {
             vtp_input(p, n, x);
             run.step(x);
         }
@@ -199,11 +199,14 @@ std::vector<VtpPoint> sample_points(Model& model, const TargetSampleOptions& o) 
         VtpPoint p;
         p.dv = {detail::denormalise(z1, n, 0, -kMaxStep, kMaxStep, 0.0), detail::denormalise(z2, n, 1, -kMaxStep, kMaxStep, 0.0)};
         p.pen_up = run.pen_up();
-        if (out.empty()) {  // after priming, the new tag starts a gesture at the origin
-            p.dv = {};
+        if (out.empty()) {
+            // After a prime: the drawn jump leads to the new tag, which starts a gesture at the
+            // origin; the network goes on from the jump (as after a letter of a training chain).
             p.pen_up = true;
+            out.push_back({Vec2{}, true});
+        } else {
+            out.push_back(p);
         }
-        out.push_back(p);
         vtp_input(p, n, x);
         run.step(x);
     }

@@ -116,13 +116,22 @@ Fixture& fixture() {
     return f;
 }
 
-Stats sampled(Model& m, const std::vector<Plan>* primes, std::size_t n, std::uint64_t seed0) {
+// Unprimed: 8 seeds × n points. Primed: for each of the writer's letters a chain of `prime_letters`
+// of them (that letter, then every 7th after it, as train vtp chains a writer's letters), each
+// followed by n sampled points with two seeds; only the sampled points are measured.
+std::size_t prime_letters() { return static_cast<std::size_t>(knob("DUCTUS_VTP_PRIME", 3)); }
+
+Stats sampled(Model& m, const std::vector<Plan>* writer, std::size_t n, std::uint64_t seed0) {
     Stats s;
-    if (primes == nullptr) {
-        for (std::uint64_t k = 0; k < 8; ++k) s.add(sample_points(m, {n, seed0 + k, 0.0, nullptr}));
-    } else {
-        std::uint64_t k = 0;
-        for (const Plan& p : *primes) s.add(sample_points(m, {n, seed0 + ++k, 0.0, &p}));
+    if (writer == nullptr) {
+        for (std::uint64_t k = 0; k < 8; ++k) s.add(sample_points(m, {n, seed0 + k, 0.0, {}}));
+        return s;
+    }
+    std::uint64_t k = 0;
+    for (std::size_t i = 0; i < writer->size(); ++i) {
+        std::vector<Plan> chain;
+        for (std::size_t j = 0; j < prime_letters(); ++j) chain.push_back((*writer)[(i + 7 * j) % writer->size()]);
+        for (int rep = 0; rep < 2; ++rep) s.add(sample_points(m, {n, seed0 + ++k, 0.0, chain}));
     }
     return s;
 }
@@ -191,6 +200,13 @@ TEST_CASE("VTP: sampled sequences match the training statistics, and priming mov
         row("primed jules vs max", pj, sm);
         row("primed max vs max", pm, sm);
         row("primed max vs jules", pm, sj);
+        std::printf("shift (primed jules − primed max): mean |Δv| %+.4f (data %+.4f), mean |turn| %+.3f (data %+.3f), pen-up rate %+.4f (data %+.4f)\n",
+                    mean(pj.lengths) - mean(pm.lengths), mean(sj.lengths) - mean(sm.lengths), mean(pj.turns) - mean(pm.turns),
+                    mean(sj.turns) - mean(sm.turns), pj.pen_up_rate() - pm.pen_up_rate(), sj.pen_up_rate() - sm.pen_up_rate());
+        std::printf("criterion KS |Δv|: to jules %.3f (primed jules) vs %.3f (primed max); to max %.3f (primed max) vs %.3f (primed jules)\n",
+                    ks(pj.lengths, sj.lengths), ks(pm.lengths, sj.lengths), ks(pm.lengths, sm.lengths), ks(pj.lengths, sm.lengths));
+        std::printf("criterion KS turn: to jules %.3f (primed jules) vs %.3f (primed max); to max %.3f (primed max) vs %.3f (primed jules)\n",
+                    ks(pj.turns, sj.turns), ks(pm.turns, sj.turns), ks(pm.turns, sm.turns), ks(pj.turns, sm.turns));
     }
     // Unprimed samples against the training chains, the data the model learns (their turns are
     // sharper than the letters', 0.99 against 0.90 rad, from the augmentation's offsets, and they
@@ -216,9 +232,9 @@ TEST_CASE("VTP: sampled sequences match the training statistics, and priming mov
 
 TEST_CASE("VTP sampling and generation: deterministic per seed, valid plans, kind checked", "[rmdn][vtp]") {
     Fixture& f = fixture();
-    const auto a = sample_points(f.model, {60, 5, 0.5, &f.jules[2]});
-    const auto b = sample_points(f.model, {60, 5, 0.5, &f.jules[2]});
-    const auto c = sample_points(f.model, {60, 6, 0.5, &f.jules[2]});
+    const auto a = sample_points(f.model, {60, 5, 0.5, {&f.jules[2], 1}});
+    const auto b = sample_points(f.model, {60, 5, 0.5, {&f.jules[2], 1}});
+    const auto c = sample_points(f.model, {60, 6, 0.5, {&f.jules[2], 1}});
     REQUIRE(a.size() == 60);
     bool same = true, differ = false;
     for (std::size_t i = 0; i < a.size(); ++i) {
@@ -233,10 +249,10 @@ TEST_CASE("VTP sampling and generation: deterministic per seed, valid plans, kin
     Model loaded = parse_model(serialise_model(f.model), "shapes.vtp", "vtp");
     CHECK(loaded.kind == "vtp");
     CHECK(loaded.shape.pen_head);
-    const auto d = sample_points(loaded, {60, 5, 0.5, &f.jules[2]});
+    const auto d = sample_points(loaded, {60, 5, 0.5, {&f.jules[2], 1}});
     for (std::size_t i = 0; i < a.size(); ++i) CHECK(d[i].dv == a[i].dv);
     CHECK_THROWS_WITH(parse_model(serialise_model(f.model), "shapes.vtp", "dpp"), Catch::Contains("a 'dpp' model is needed"));
     Model dpp;  // a DPP cannot sample targets, a VTP cannot predict dynamics
-    CHECK_THROWS_WITH(sample_points(dpp, {10, 1, 0.0, nullptr}), Catch::Contains("not a VTP"));
+    CHECK_THROWS_WITH(sample_points(dpp, {10, 1, 0.0, {}}), Catch::Contains("not a VTP"));
     CHECK_THROWS_WITH(predict_dynamics(f.model, p), Catch::Contains("not a DPP"));
 }

@@ -34,11 +34,17 @@ TEST_CASE("train vtp and generate from the command line: same seed, byte-identic
     REQUIRE(run_ductus(base + "--seed 3 --bias 1 --prime-vtp " + kDir + "max/O.gml --prime-dpp " + kDir + "jules/O.gml -o " +
                        dir.file("d.json"))
                 .exit_code == 0);
+    // Several examples prime the shape model as one chain (like training): a different tag again.
+    REQUIRE(run_ductus(base + "--seed 3 --bias 1 --prime-vtp " + kDir + "max/O.gml " + kDir + "max/Q.gml --prime-dpp " + kDir +
+                       "jules/O.gml -o " + dir.file("e.json"))
+                .exit_code == 0);
     const std::string a = slurp(dir.file("a.json"));
     CHECK_THAT(a, Contains("\"ductus-plan\""));
     CHECK(a == slurp(dir.file("b.json")));
     CHECK(a != slurp(dir.file("c.json")));
     CHECK(a != slurp(dir.file("d.json")));
+    CHECK(slurp(dir.file("e.json")) != slurp(dir.file("d.json")));
+    CHECK_THAT(slurp(dir.file("e.json")), Contains("\"ductus-plan\""));
     CHECK_THAT(slurp(dir.file("a.svg")), Contains("<svg"));
     // The generated plan is a valid plan for every other command.
     CHECK(run_ductus("render " + dir.file("d.json") + " -o " + dir.file("r.svg")).exit_code == 0);

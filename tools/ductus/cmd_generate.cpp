@@ -5,6 +5,8 @@
 #include <iostream>
 #include <memory>
 #include <optional>
+#include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -23,7 +25,8 @@ namespace ductus::cli {
 namespace {
 
 struct GenerateCliOptions {
-    std::string vtp, dpp, prime_vtp, prime_dpp;
+    std::string vtp, dpp, prime_dpp;
+    std::vector<std::string> prime_vtp;
     std::size_t targets = 40;
     std::uint64_t seed = 1;
     double bias = 0.0;
@@ -36,14 +39,15 @@ struct GenerateCliOptions {
 void run_generate(const GenerateCliOptions& o) {
     rmdn::Model vtp = rmdn::parse_model(read_input(o.vtp), o.vtp, "vtp");
     rmdn::Model dpp = rmdn::parse_model(read_input(o.dpp), o.dpp, "dpp");
-    std::optional<Plan> prime_vtp, prime_dpp;
-    if (!o.prime_vtp.empty()) prime_vtp = load_plan_input(o.prime_vtp);
+    std::vector<Plan> prime_vtp;
+    for (const std::string& f : o.prime_vtp) prime_vtp.push_back(load_plan_input(f));
+    std::optional<Plan> prime_dpp;
     if (!o.prime_dpp.empty()) prime_dpp = load_plan_input(o.prime_dpp);
     rmdn::GenerateOptions g;
     g.targets.targets = o.targets;
     g.targets.seed = o.seed;
     g.targets.bias = o.bias;
-    g.targets.prime = prime_vtp ? &*prime_vtp : nullptr;
+    g.targets.primes = prime_vtp;
     g.dynamics.seed = o.seed ^ 0x9e3779b97f4a7c15ULL;  // independent of the target draws
     g.dynamics.bias = o.bias;
     g.dynamics.prime = prime_dpp ? &*prime_dpp : nullptr;
@@ -55,8 +59,9 @@ void run_generate(const GenerateCliOptions& o) {
         Preview preview = plan_preview(out, traj, "generated: " + o.vtp + " + " + o.dpp);
         char bias[32];
         std::snprintf(bias, sizeof bias, "%g", o.bias);
-        preview.notes.push_back(std::to_string(o.targets) + " targets, seed " + std::to_string(o.seed) + ", bias " + bias +
-                                (o.prime_vtp.empty() ? std::string() : ", shapes primed with " + o.prime_vtp) +
+        std::string shapes_prime;
+        for (const std::string& f : o.prime_vtp) shapes_prime += (shapes_prime.empty() ? ", shapes primed with " : " ") + f;
+        preview.notes.push_back(std::to_string(o.targets) + " targets, seed " + std::to_string(o.seed) + ", bias " + bias + shapes_prime +
                                 (o.prime_dpp.empty() ? std::string() : ", dynamics primed with " + o.prime_dpp));
         write_output(o.svg, render_svg(preview));
     }
@@ -69,6 +74,7 @@ void run_generate(const GenerateCliOptions& o) {
                                     {"seed", o.seed},
                                     {"bias", o.bias},
                                     {"primed_vtp", !o.prime_vtp.empty()},
+                                    {"primed_vtp_examples", o.prime_vtp.size()},
                                     {"primed_dpp", !o.prime_dpp.empty()},
                                     {"duration_s", motion.end_time() - motion.start_time()}}
                          .dump()
@@ -82,7 +88,10 @@ void setup_generate(CLI::App& root) {
                                                     "model (ductus train dpp); prime each with an example to mix styles. See docs/rmdn.md");
     cmd->add_option("--vtp", opts->vtp, "Shape model (.vtp)")->required();
     cmd->add_option("--dpp", opts->dpp, "Style model (.dpp)")->required();
-    cmd->add_option("--prime-vtp", opts->prime_vtp, "Example plan or drawing whose targets prime the shape model");
+    cmd->add_option("--prime-vtp", opts->prime_vtp,
+                    "Example plans or drawings (one or more, e.g. several letters of one writer) whose targets prime the shape "
+                    "model, chained as in training (train vtp --chain)")
+        ->expected(1, -1);
     cmd->add_option("--prime-dpp", opts->prime_dpp, "Example plan or drawing whose dynamics prime the style model");
     cmd->add_option("--targets", opts->targets, "Targets to sample (gestures of one target are dropped)")->capture_default_str()
         ->check(CLI::Range(2, 100000));

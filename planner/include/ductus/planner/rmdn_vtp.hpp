@@ -59,13 +59,15 @@ DppTraining train_vtp(std::span<const Plan> plans, const Shape& shape, const Tra
 double vtp_nll(Model& model, std::span<const Plan> plans);
 
 struct TargetSampleOptions {
-    std::size_t targets = 40;    ///< points to generate (≥ 2)
+    std::size_t targets = 40;       ///< points to generate (≥ 2)
     std::uint64_t seed = 1;
-    double bias = 0.0;           ///< ≥ 0, on the mixture (Graves §5.4); the pen-up draw is unbiased
-    const Plan* prime = nullptr; ///< run this example's points through the network first
+    double bias = 0.0;              ///< ≥ 0, on the mixture (Graves §5.4); the pen-up draw is unbiased
+    std::span<const Plan> primes;   ///< run these examples, chained as in training (chain_points), first
 };
 
 /// A sampled point sequence in diagonal units: the first point is at the origin and starts a gesture.
+/// After a prime the network continues from the jump it draws to the new tag's first point, as it
+/// learned between the letters of a chain.
 std::vector<VtpPoint> sample_points(Model& vtp, const TargetSampleOptions& options);
 
 /// Positions of a point sequence split into gestures at the pen-ups; gestures of one point are
