@@ -10,6 +10,9 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <map>
+#include <string>
+#include <memory>
 
 #include "ductus/planner/drawing_io.hpp"
 #include "ductus/planner/reconstruct.hpp"
@@ -87,7 +90,7 @@ struct Fixture {
     std::vector<Plan> jules = letters("jules"), max = letters("max");
     std::vector<std::vector<VtpPoint>> chains;  // the training sequences
     Model model;
-    Fixture() {
+    explicit Fixture(std::uint64_t training_seed) {
         // One group per writer: each letter and its copies; chains of several letters by one hand.
         std::vector<std::vector<Plan>> groups(2);
         std::uint64_t seed = 1;
@@ -97,6 +100,9 @@ struct Fixture {
                 for (Plan& q : augment_targets(p, static_cast<std::size_t>(knob("DUCTUS_VTP_COPIES", 4)), knob("DUCTUS_VTP_OFFSET", 0.002), ++seed))
                     groups[w].push_back(std::move(q));
             }
+        // DUCTUS_VTP_WRITER=jules or max trains on that writer's chains only (the headroom a shift
+        // toward a writer has: what a model of one hand samples); the tolerances are for both.
+        if (const char* only = std::getenv("DUCTUS_VTP_WRITER"); only != nullptr) groups.erase(groups.begin() + (std::string(only) == "max" ? 0 : 1));
         chains = make_chains(groups, static_cast<std::size_t>(knob("DUCTUS_VTP_CHAIN", 4)), 17);
         TrainConfig c;
         c.seq_length = static_cast<int>(knob("DUCTUS_VTP_SEQ", 48));
@@ -105,16 +111,21 @@ struct Fixture {
         c.patience = c.epochs;
         c.keep = knob("DUCTUS_VTP_KEEP", 1.0);
         c.learning_rate = knob("DUCTUS_VTP_LR", 3e-3);
-        c.seed = static_cast<std::uint64_t>(knob("DUCTUS_VTP_SEED", 1));
+        c.seed = training_seed;
         const Shape shape{3, static_cast<int>(knob("DUCTUS_VTP_HIDDEN", 48)), 2, static_cast<int>(knob("DUCTUS_VTP_K", 12)), true};
         model = train_vtp_points(chains, shape, c).model;
     }
 };
 
-Fixture& fixture() {
-    static Fixture f;
-    return f;
+// One trained model per training seed, trained once per process.
+Fixture& fixture_for(std::uint64_t training_seed) {
+    static std::map<std::uint64_t, std::unique_ptr<Fixture>> cache;
+    auto& f = cache[training_seed];
+    if (!f) f = std::make_unique<Fixture>(training_seed);
+    return *f;
 }
+
+Fixture& fixture() { return fixture_for(static_cast<std::uint64_t>(knob("DUCTUS_VTP_SEED", 1))); }
 
 // Unprimed: 8 seeds × n points. Primed: for each of the writer's letters a chain of `prime_letters`
 // of them (that letter, then every 7th after it, as train vtp chains a writer's letters), each
@@ -219,15 +230,37 @@ TEST_CASE("VTP: sampled sequences match the training statistics, and priming mov
     CHECK(std::abs(mean(gen.turns) - mean(trained.turns)) < 0.08 * mean(trained.turns));
     CHECK(std::abs(mean(gen.lengths) - mean(trained.lengths)) < 0.12 * mean(trained.lengths));
     CHECK(std::abs(gen.pen_up_rate() - trained.pen_up_rate()) < 0.2 * trained.pen_up_rate());
-    // Primed with max, the lengths are closer (KS) to max's than to jules'; primed with jules, the
-    // turning angles are closer to jules' than to max's (both hold for seeds 1–4). This is not yet
-    // evidence of a shift: unprimed samples are as close (docs/rmdn.md). Priming with one letter
-    // does not reliably move the means toward the primed writer at this size (seed 1 does, 2–4
-    // do not), so that is not asserted.
+    // Primed (3-letter chains) with max, the lengths are closer (KS) to max's than to jules'; primed
+    // with jules, the turning angles are closer to jules' than to max's (both hold for seeds 1–4).
+    // This is no evidence of a shift: unprimed samples are as close. The shift itself is the
+    // [!shouldfail] test below.
     REQUIRE(mean(sj.lengths) > mean(sm.lengths));
     REQUIRE(mean(sj.turns) > mean(sm.turns));
     CHECK(ks(pm.lengths, sm.lengths) < ks(pm.lengths, sj.lengths));
     CHECK(ks(pj.turns, sj.turns) < ks(pj.turns, sm.turns));
+}
+
+// The issue's criterion, not reached (docs/rmdn.md, "Priming"): primed with chains of a writer's
+// letters, the samples should move toward that writer — mean |Δv| and mean |turn| of primed-jules
+// samples above those of primed-max samples by at least a quarter of the writers' own difference
+// (data: +0.022 and +0.163), for every training seed 1–4. Models trained on one writer only
+// (DUCTUS_VTP_WRITER) do differ that much (primed: mean |Δv| 0.119–0.144 against 0.083–0.107,
+// mean |turn| 1.18–1.22 against 0.93–1.05); the model of both, primed, does not (shifts
+// −0.003…+0.012 and −0.036…+0.033). Tagged [!shouldfail]: it passes while the criterion
+// fails and fails once priming works, so the tag must then go.
+TEST_CASE("VTP priming: chains of one writer's letters shift the samples toward that writer (not reached)", "[rmdn][vtp][slow][!shouldfail]") {
+    for (std::uint64_t seed = 1; seed <= 4; ++seed) {
+        Fixture& f = fixture_for(seed);
+        const Stats sj = stats_of(f.jules), sm = stats_of(f.max);
+        const Stats pj = sampled(f.model, &f.jules, 40, 200), pm = sampled(f.model, &f.max, 40, 300);
+        const double dv = mean(pj.lengths) - mean(pm.lengths), turn = mean(pj.turns) - mean(pm.turns);
+        if (print_table())
+            std::printf("| %d | %.4f / %.4f | %+.4f | %.3f / %.3f | %+.3f |\n", static_cast<int>(seed), mean(pj.lengths), mean(pm.lengths), dv,
+                        mean(pj.turns), mean(pm.turns), turn);
+        INFO("training seed " << seed);
+        CHECK(dv >= 0.25 * (mean(sj.lengths) - mean(sm.lengths)));
+        CHECK(turn >= 0.25 * (mean(sj.turns) - mean(sm.turns)));
+    }
 }
 
 TEST_CASE("VTP sampling and generation: deterministic per seed, valid plans, kind checked", "[rmdn][vtp]") {
