@@ -54,7 +54,7 @@ TEST_CASE("50 seeded disconnects at random points, each resumed from the journal
         test::FakeGrbl dev(seed, 0.003);
         VirtualClock clock;
         std::mt19937 rng(seed * 7919);
-        const std::string journal = dir.file("j" + std::to_string(seed) + ".journal");
+        const std::string journal = dir.file(std::to_string(seed).insert(0, "j").append(".journal"));  // GCC 12 -Wrestrict false positive on "j" + … + …
         std::optional<Journal> resume;
         bool done = false;
         int runs = 0;
