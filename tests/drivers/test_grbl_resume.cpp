@@ -2,6 +2,8 @@
 // run every program line exactly once and in order on the device; abort and resume; stalls time out.
 #include <catch2/catch.hpp>
 
+#include <cstdio>
+
 #include <random>
 
 #include "ductus/drivers/grbl_plot.hpp"
@@ -54,7 +56,9 @@ TEST_CASE("50 seeded disconnects at random points, each resumed from the journal
         test::FakeGrbl dev(seed, 0.003);
         VirtualClock clock;
         std::mt19937 rng(seed * 7919);
-        const std::string journal = dir.file(std::to_string(seed).insert(0, "j").append(".journal"));  // GCC 12 -Wrestrict false positive on "j" + … + …
+        char name[32];  // not "j" + std::to_string(seed) + …: a GCC 12 -Wrestrict false positive
+        std::snprintf(name, sizeof name, "j%u.journal", seed);
+        const std::string journal = dir.file(name);
         std::optional<Journal> resume;
         bool done = false;
         int runs = 0;
