@@ -20,6 +20,19 @@ std::string umockdev_prefix(const test::UmockdevFiles& f) {
     return "timeout -k 5 60 umockdev-run -d " + f.device + " -i " + f.node + "=" + f.ioctl + " -e " + f.node + "=" + f.events + " -- ";
 }
 
+/// A testbed mocking the tablet of one evemu fixture; `run` runs a shell command inside it.
+struct MockedTablet {
+    explicit MockedTablet(const std::string& fixture, int event_number = 7) {
+        const auto path = test::evemu_dir() / fixture;
+        files = test::write_umockdev_testbed(drivers::parse_evemu(test::slurp(path), path.string()), dir.path().string(), event_number);
+    }
+    [[nodiscard]] test::CommandResult run(const std::string& command) const {
+        return test::run_ductus(std::string("--version >/dev/null && ").append(umockdev_prefix(files)) + command, 60);
+    }
+    test::TempDir dir;
+    test::UmockdevFiles files;
+};
+
 // Positions and pressures are the fixture's exactly; times come from umockdev's replay clock, so only
 // their order is checked (no timing assertions).
 void check_live_take(const Trace& take, std::size_t strokes) {
@@ -46,14 +59,10 @@ TEST_CASE("umockdev: ductus record --device reads a mocked Wacom pen through lib
         WARN("umockdev-run not installed: live libevdev path not tested");
         return;
     }
-    test::TempDir dir;
-    const auto path = test::evemu_dir() / "wacom_pen.evemu";
-    const auto files = test::write_umockdev_testbed(drivers::parse_evemu(test::slurp(path), path.string()), dir.path().string());
-    const std::string out = dir.file("live.gml");
+    const MockedTablet tablet("wacom_pen.evemu");
+    const std::string out = tablet.dir.file("live.gml");
     // The events span 1.53 s; the take stops by itself after 2.5 s.
-    const auto r = test::run_ductus(std::string("--version >/dev/null && ").append(umockdev_prefix(files)) + DUCTUS_BINARY +
-                                        " record --device " + files.node + " -o " + out + " --duration 2.5 --json",
-                                    60);
+    const auto r = tablet.run(std::string(DUCTUS_BINARY) + " record --device " + tablet.files.node + " -o " + out + " --duration 2.5 --json");
     INFO(r.err);
     REQUIRE(r.exit_code == 0);
     CHECK(r.out.find("\"stopped_by\":\"duration\"") != std::string::npos);
@@ -66,15 +75,13 @@ TEST_CASE("umockdev: SIGTERM during a live take saves a complete GML", "[tablet]
         WARN("umockdev-run not installed: live libevdev path not tested");
         return;
     }
-    test::TempDir dir;
-    const auto path = test::evemu_dir() / "wacom_pen.evemu";
-    const auto files = test::write_umockdev_testbed(drivers::parse_evemu(test::slurp(path), path.string()), dir.path().string());
-    const std::string out = dir.file("live.gml");
+    const MockedTablet tablet("wacom_pen.evemu");
+    const std::string out = tablet.dir.file("live.gml");
     // No --device: the pen is found under /dev/input. No --duration: the take runs until the signal;
     // wait for the stroke data, then TERM it by PID.
     const std::string script = std::string(DUCTUS_BINARY) + " record -o " + out +
                                " --json & pid=$!; sleep 4; kill -TERM $pid; wait $pid";
-    const auto r = test::run_ductus(std::string("--version >/dev/null && ").append(umockdev_prefix(files)) + "sh -c '" + script + "'", 60);
+    const auto r = tablet.run("sh -c '" + script + "'");
     INFO(r.err);
     REQUIRE(r.exit_code == 0);
     CHECK(r.out.find("\"stopped_by\":\"signal\"") != std::string::npos);
@@ -88,10 +95,8 @@ TEST_CASE("umockdev: record --list finds the mocked pen under /dev/input", "[tab
         WARN("umockdev-run not installed: device discovery not tested");
         return;
     }
-    test::TempDir dir;
-    const auto path = test::evemu_dir() / "wacom_pen.evemu";
-    const auto files = test::write_umockdev_testbed(drivers::parse_evemu(test::slurp(path), path.string()), dir.path().string(), 3);
-    const auto r = test::run_ductus(std::string("--version >/dev/null && ").append(umockdev_prefix(files)) + DUCTUS_BINARY + " record --list", 60);
+    const MockedTablet tablet("wacom_pen.evemu", 3);
+    const auto r = tablet.run(std::string(DUCTUS_BINARY) + " record --list");
     INFO(r.err);
     REQUIRE(r.exit_code == 0);
     const auto list = nlohmann::json::parse(r.out);
@@ -109,13 +114,9 @@ TEST_CASE("umockdev: a kernel SYN_DROPPED goes through libevdev's sync mode", "[
     // The mocked device's ioctls report every key released and every axis at 0, so the state libevdev
     // reads back after the drop is "pen out of proximity": the stroke ends at the drop, and neither the
     // garbage frame nor the frames after it (no new proximity) draw.
-    test::TempDir dir;
-    const auto path = test::evemu_dir() / "wacom_syn_dropped.evemu";
-    const auto files = test::write_umockdev_testbed(drivers::parse_evemu(test::slurp(path), path.string()), dir.path().string());
-    const std::string out = dir.file("live.gml");
-    const auto r = test::run_ductus(std::string("--version >/dev/null && ").append(umockdev_prefix(files)) + DUCTUS_BINARY +
-                                        " record --device " + files.node + " -o " + out + " --duration 1.5 --json",
-                                    60);
+    const MockedTablet tablet("wacom_syn_dropped.evemu");
+    const std::string out = tablet.dir.file("live.gml");
+    const auto r = tablet.run(std::string(DUCTUS_BINARY) + " record --device " + tablet.files.node + " -o " + out + " --duration 1.5 --json");
     INFO(r.err);
     REQUIRE(r.exit_code == 0);
     const auto summary = nlohmann::json::parse(r.out);
