@@ -124,50 +124,9 @@ std::vector<VtpPoint> chain_points(std::span<const Plan> plans, double gap) {
     return out;
 }
 
-Plan restyle_targets(const Plan& plan, double density, double sharpen) {
-    if (!(density > 0.0) || !std::isfinite(density)) throw InputError("style augmentation: the density factor must be a positive number");
-    if (!std::isfinite(sharpen)) throw InputError("style augmentation: the sharpening must be a finite number");
-    Plan out;
-    for (const Gesture& g : plan.gestures) {
-        const std::vector<Vec2>& t = g.targets;
-        const std::size_t n = t.size();
-        std::vector<Vec2> r;
-        if (n < 2) {
-            r = t;
-        } else {
-            const std::size_t m = std::max<std::size_t>(2, static_cast<std::size_t>(std::lround(1.0 + static_cast<double>(n - 1) * density)));
-            const double step = static_cast<double>(n - 1) / static_cast<double>(m - 1);
-            for (std::size_t k = 0; k < m; ++k) {
-                const double f = std::min(static_cast<double>(n - 1), static_cast<double>(k) * step);
-                if (m <= n) {
-                    // Sparser: a subset of the targets themselves (distinct, since step ≥ 1), not cut corners.
-                    r.push_back(t[static_cast<std::size_t>(std::lround(f))]);
-                } else {
-                    const std::size_t i = std::min(n - 2, static_cast<std::size_t>(f));
-                    const double a = f - static_cast<double>(i);
-                    r.push_back(t[i] * (1.0 - a) + t[i + 1] * a);
-                }
-            }
-        }
-        if (sharpen != 0.0 && r.size() >= 3) {
-            const std::vector<Vec2> base = r;
-            for (std::size_t i = 1; i + 1 < base.size(); ++i) r[i] = base[i] + (base[i] - (base[i - 1] + base[i + 1]) * 0.5) * sharpen;
-        }
-        out.gestures.push_back(make_gesture(std::move(r)));
-    }
-    return out;
-}
-
-std::vector<std::vector<VtpPoint>> make_chains(std::span<const std::vector<Plan>> groups, std::size_t length, std::uint64_t seed,
-                                               const ChainStyle& style) {
+std::vector<std::vector<VtpPoint>> make_chains(std::span<const std::vector<Plan>> groups, std::size_t length, std::uint64_t seed) {
     if (length < 1) throw InputError("chains need at least one example each");
-    if (!(style.fraction >= 0.0 && style.fraction <= 1.0)) throw InputError("style augmentation: the fraction must be in [0, 1]");
-    if (!(style.density_lo > 0.0 && style.density_lo <= style.density_hi && std::isfinite(style.density_hi)))
-        throw InputError("style augmentation: the density range must be positive and low ≤ high");
-    if (!(style.sharpen_lo <= style.sharpen_hi && std::isfinite(style.sharpen_lo) && std::isfinite(style.sharpen_hi)))
-        throw InputError("style augmentation: the sharpening range must be finite and low ≤ high");
     std::mt19937_64 rng(seed);
-    std::mt19937_64 style_rng(seed ^ 0x5717e5717e5717e5ULL);
     std::vector<std::vector<VtpPoint>> out;
     for (const auto& group : groups) {
         std::vector<std::size_t> order(group.size());
@@ -177,13 +136,6 @@ std::vector<std::vector<VtpPoint>> make_chains(std::span<const std::vector<Plan>
         for (std::size_t i = 0; i < order.size(); i += length) {
             std::vector<Plan> chain;
             for (std::size_t k = i; k < std::min(order.size(), i + length); ++k) chain.push_back(group[order[k]]);
-            // Three draws per chain whether or not it is restyled, so the styles of the others do not shift.
-            const double u = uniform01(style_rng), ud = uniform01(style_rng), us = uniform01(style_rng);
-            if (u < style.fraction) {
-                const double density = style.density_lo * std::pow(style.density_hi / style.density_lo, ud);
-                const double sharpen = style.sharpen_lo + (style.sharpen_hi - style.sharpen_lo) * us;
-                for (Plan& p : chain) p = restyle_targets(p, density, sharpen);
-            }
             auto pts = chain_points(chain);
             if (pts.size() >= 2) out.push_back(std::move(pts));
         }

@@ -103,13 +103,7 @@ struct Fixture {
         // DUCTUS_VTP_WRITER=jules or max trains on that writer's chains only (the headroom a shift
         // toward a writer has: what a model of one hand samples); the tolerances are for both.
         if (const char* only = std::getenv("DUCTUS_VTP_WRITER"); only != nullptr) groups.erase(groups.begin() + (std::string(only) == "max" ? 0 : 1));
-        ChainStyle style;  // DUCTUS_VTP_STYLE: the fraction of restyled chains (docs/rmdn.md, "Style augmentation")
-        style.fraction = knob("DUCTUS_VTP_STYLE", 0.0);
-        style.density_lo = knob("DUCTUS_VTP_DENSITY_LO", style.density_lo);
-        style.density_hi = knob("DUCTUS_VTP_DENSITY_HI", style.density_hi);
-        style.sharpen_lo = knob("DUCTUS_VTP_SHARPEN_LO", style.sharpen_lo);
-        style.sharpen_hi = knob("DUCTUS_VTP_SHARPEN_HI", style.sharpen_hi);
-        chains = make_chains(groups, static_cast<std::size_t>(knob("DUCTUS_VTP_CHAIN", 4)), 17, style);
+        chains = make_chains(groups, static_cast<std::size_t>(knob("DUCTUS_VTP_CHAIN", 4)), 17);
         TrainConfig c;
         c.seq_length = static_cast<int>(knob("DUCTUS_VTP_SEQ", 48));
         c.batch = static_cast<int>(knob("DUCTUS_VTP_BATCH", 16));
@@ -192,43 +186,6 @@ TEST_CASE("VTP data: points across gestures, pen-up at each gesture start, targe
     for (std::size_t i = 0; i < 3; ++i) moved = std::max(moved, norm(a[0].gestures[0].targets[i] - p.gestures[0].targets[i]));
     CHECK(moved > 0.0);
     CHECK(moved < 5 * 0.05 * 5);
-}
-
-TEST_CASE("VTP style augmentation: target density and turn sharpness per chain, the ends kept", "[rmdn][vtp]") {
-    Plan p;
-    p.gestures.push_back(make_gesture({{0, 0}, {1, 0}, {2, 0}, {3, 1}, {4, 0}, {5, 0}, {6, 0}, {7, 1}, {8, 0}}));
-    p.gestures.push_back(make_gesture({{0, 2}, {4, 3}}));
-    const Plan same = restyle_targets(p, 1.0, 0.0);
-    CHECK(same.gestures[0].targets == p.gestures[0].targets);
-    const Plan sparse = restyle_targets(p, 0.5, 0.0), dense = restyle_targets(p, 1.5, 0.0);
-    REQUIRE(sparse.gestures.size() == 2);
-    CHECK(sparse.gestures[0].targets.size() == 5);  // 1 + 8 × 0.5
-    CHECK(dense.gestures[0].targets.size() == 13);  // 1 + 8 × 1.5
-    CHECK(sparse.gestures[1].targets.size() == 2);  // a gesture keeps at least its two ends
-    for (const Plan* q : {&sparse, &dense}) {
-        CHECK(q->gestures[0].targets.front() == p.gestures[0].targets.front());
-        CHECK(q->gestures[0].targets.back() == p.gestures[0].targets.back());
-    }
-    // Sparser keeps original targets (the corner at (3, 1) is index 3, not on the subset's grid of 2;
-    // (4, 0) is), denser interpolates between them.
-    CHECK(sparse.gestures[0].targets[2] == Vec2{4, 0});
-    CHECK(dense.gestures[0].targets[1].x == Approx(8.0 / 12.0));
-    // Sharpening moves a corner away from its neighbours' midpoint, smoothing toward it.
-    CHECK(restyle_targets(p, 1.0, 0.5).gestures[0].targets[3].y == Approx(1.5));
-    CHECK(restyle_targets(p, 1.0, -0.5).gestures[0].targets[3].y == Approx(0.5));
-    CHECK_THROWS_WITH(restyle_targets(p, 0.0, 0.0), Catch::Contains("density factor"));
-    // Per chain: every letter of a restyled chain gets the same style; fraction 0 changes nothing.
-    const std::vector<std::vector<Plan>> groups{{p, p, p, p}};
-    const auto plain = make_chains(groups, 4, 3, {}), unstyled = make_chains(groups, 4, 3, ChainStyle{0.0});
-    REQUIRE(plain.size() == 1);
-    REQUIRE(unstyled[0].size() == plain[0].size());
-    for (std::size_t j = 0; j < plain[0].size(); ++j) CHECK(plain[0][j].dv == unstyled[0][j].dv);
-    ChainStyle all{1.0};
-    const auto styled = make_chains(groups, 2, 3, all);
-    REQUIRE(styled.size() == 2);
-    const std::size_t letter = styled[0].size() / 2;  // two identical letters per chain
-    for (std::size_t j = 1; j < letter; ++j) CHECK(norm(styled[0][j].dv - styled[0][letter + j].dv) < 1e-12);
-    CHECK_THROWS_WITH(make_chains(groups, 2, 3, ChainStyle{1.5}), Catch::Contains("fraction"));
 }
 
 TEST_CASE("VTP: sampled sequences match the training statistics, and priming moves them toward the writer", "[rmdn][vtp][slow]") {

@@ -36,7 +36,6 @@ struct TrainOptions {
     std::size_t augment = 2000;
     double offset = 0.002;  // vtp: target offsets, share of the example's bounding-box diagonal
     std::size_t chain = 4;  // vtp: examples per training sequence, from one folder (one hand)
-    double style_augment = 0.0;  // vtp: share of chains restyled (rmdn::ChainStyle)
     int layers = 2, hidden = 400, mixtures = 20;
     rmdn::TrainConfig config;
     std::string resume;
@@ -99,7 +98,7 @@ void run_train(const TrainOptions& o) {
         const double done = (r.epoch - 1 + r.fraction) / std::max(1, r.epochs);
         bar.update(done, detail);
     };
-    const std::vector<std::vector<rmdn::VtpPoint>> chains = vtp ? rmdn::make_chains(groups, o.chain, o.config.seed + 17, rmdn::ChainStyle{o.style_augment})
+    const std::vector<std::vector<rmdn::VtpPoint>> chains = vtp ? rmdn::make_chains(groups, o.chain, o.config.seed + 17)
                                                                  : std::vector<std::vector<rmdn::VtpPoint>>{};
     const std::size_t sequences = vtp ? chains.size() : plans.size();
     const auto t0 = std::chrono::steady_clock::now();
@@ -158,10 +157,6 @@ void setup_train(CLI::App& root) {
     cmd->add_option("--chain", opts->chain, "vtp: examples per training sequence, one after another, drawn from one folder "
                                             "(one writer), so the model learns how a hand goes on after a drawing")
         ->capture_default_str()->check(CLI::Range(1, 1000));
-    cmd->add_option("--style-augment", opts->style_augment,
-                    "vtp: share of the chains given one random style for all their examples (target density ×0.7…×1.4, "
-                    "turns sharpened or smoothed), so the model learns to read a hand's style from what came before")
-        ->capture_default_str()->check(CLI::Range(0.0, 1.0));
     cmd->add_option("--layers", opts->layers, "LSTM layers")->capture_default_str()->check(CLI::Range(1, 8));
     cmd->add_option("--hidden", opts->hidden, "LSTM units per layer")->capture_default_str()->check(CLI::Range(1, 4096));
     cmd->add_option("--mixtures", opts->mixtures, "Gaussian mixture components K")->capture_default_str()->check(CLI::Range(1, 128));

@@ -41,30 +41,9 @@ std::vector<Plan> augment_targets(const Plan& plan, std::size_t count, double of
 /// reached with a pen-up. Trained on such chains, the VTP learns how a hand goes on after a
 /// drawing ends, which is what sampling after a prime (or past one drawing's length) asks of it.
 std::vector<VtpPoint> chain_points(std::span<const Plan> plans, double gap = 0.25);
-/// A plan's targets resampled and reshaped along the axes that separate hands (docs/rmdn.md,
-/// "Style augmentation"): each gesture's target count is multiplied by `density` (> 0; < 1 keeps a
-/// subset of the targets, so corners stay and steps get longer; > 1 adds targets interpolated at
-/// fractional indices, so steps get shorter and straighter; the ends are kept), then every interior
-/// target moves by `sharpen` × its offset from its neighbours' midpoint (> 0 sharper turns,
-/// < 0 smoother, 0 none). Strokes get the default parameters.
-Plan restyle_targets(const Plan& plan, double density, double sharpen);
-
-/// Per-chain style augmentation for make_chains: with probability `fraction` a chain gets one
-/// random style, applied by restyle_targets to each of its letters alike (density log-uniform in
-/// [density_lo, density_hi], sharpen uniform in [sharpen_lo, sharpen_hi]); the other chains stay as
-/// they are. The network can only predict such chains well by reading the style off the first
-/// letters and carrying it on, which is what priming asks of it.
-struct ChainStyle {
-    double fraction = 0.0;
-    double density_lo = 0.7, density_hi = 1.4;
-    double sharpen_lo = -0.25, sharpen_hi = 0.35;
-};
-
 /// Each group's plans in a seeded order, cut into chains of `length` (the last may be shorter).
-/// Group by writer: a chain then holds one hand only. `style` restyles some chains (ChainStyle),
-/// drawn from its own stream so the chains' order does not depend on it.
-std::vector<std::vector<VtpPoint>> make_chains(std::span<const std::vector<Plan>> groups, std::size_t length, std::uint64_t seed,
-                                               const ChainStyle& style = {});
+/// Group by writer: a chain then holds one hand only.
+std::vector<std::vector<VtpPoint>> make_chains(std::span<const std::vector<Plan>> groups, std::size_t length, std::uint64_t seed);
 
 /// Trains a VTP (model kind "vtp", Shape::pen_head) on point sequences (vtp_points, make_chains);
 /// as train_dpp otherwise.
