@@ -24,7 +24,7 @@ std::string digest_text(std::uint64_t hash) {
 DppTraining train_model(const std::string& kind, Shape shape, const Normalisation& fitted, const std::string& digest,
                         const std::function<std::vector<Sequence>(const Normalisation&)>& make, std::size_t sequence_count,
                         const TrainConfig& config, const std::function<void(const EpochReport&)>& progress,
-                        const std::atomic<bool>* stop, const Model* resume) {
+                        const std::atomic<bool>* stop, const Model* resume, const Model* init) {
     DppTraining out;
     Model& m = out.model;
     m.kind = kind;
@@ -39,6 +39,11 @@ DppTraining train_model(const std::string& kind, Shape shape, const Normalisatio
         m.shape = resume->shape;
         m.norm = resume->norm;
         m.net = resume->net;
+    } else if (init != nullptr) {
+        if (init->kind != kind) throw InputError("the model to start from is a '" + init->kind + "' model, not a " + (kind == "vtp" ? std::string("VTP") : std::string("DPP")));
+        m.shape = init->shape;
+        m.norm = init->norm;
+        m.net = init->net;
     } else {
         m.shape = shape;
         m.norm = fitted;

@@ -40,11 +40,13 @@ std::string digest_text(std::uint64_t hash);
 
 /// Everything train_dpp and train_vtp do once their data is ready: resume checks (checkpoint,
 /// digest), initialisation, the Trainer run and the model's training record. `sequences` are
-/// built by `make(norm)` with the normalisation of the new model or of the checkpoint.
+/// built by `make(norm)` with the normalisation of the new model or of the checkpoint. With `init`
+/// (a trained model of the same kind), training starts from its weights, shape and normalisation
+/// with a fresh optimiser: fine-tuning on new data.
 DppTraining train_model(const std::string& kind, Shape shape, const Normalisation& fitted, const std::string& digest,
                         const std::function<std::vector<Sequence>(const Normalisation&)>& make, std::size_t sequence_count,
                         const TrainConfig& config, const std::function<void(const EpochReport&)>& progress,
-                        const std::atomic<bool>* stop, const Model* resume);
+                        const std::atomic<bool>* stop, const Model* resume, const Model* init = nullptr);
 
 /// Step-by-step use of a model (priming, sampling): the network's state, the head's outputs and a
 /// seeded sampler. Checks the model's kind first.

@@ -161,6 +161,20 @@ DppTraining train_vtp_points(std::span<const std::vector<VtpPoint>> sequences, c
                                data.size(), config, progress, stop, resume);
 }
 
+DppTraining adapt_vtp(const Model& base, std::span<const std::vector<VtpPoint>> sequences, const TrainConfig& config,
+                      const std::function<void(const EpochReport&)>& progress, const std::atomic<bool>* stop) {
+    std::vector<std::vector<VtpPoint>> data;
+    for (const auto& pts : sequences)
+        if (pts.size() >= 2) data.push_back(pts);
+    if (data.empty()) throw InputError("no target sequences to adapt to (each example needs two targets)");
+    const auto make = [&](const Normalisation& n) {
+        std::vector<Sequence> seqs;
+        for (const auto& d : data) seqs.push_back(make_vtp_sequence(d, n));
+        return seqs;
+    };
+    return detail::train_model("vtp", base.shape, base.norm, vtp_digest(data), make, data.size(), config, progress, stop, nullptr, &base);
+}
+
 DppTraining train_vtp(std::span<const Plan> plans, const Shape& shape, const TrainConfig& config,
                       const std::function<void(const EpochReport&)>& progress, const std::atomic<bool>* stop, const Model* resume) {
     std::vector<std::vector<VtpPoint>> data;

@@ -132,10 +132,10 @@ Fixture& fixture() { return fixture_for(static_cast<std::uint64_t>(knob("DUCTUS_
 // followed by n sampled points with two seeds; only the sampled points are measured.
 std::size_t prime_letters() { return static_cast<std::size_t>(knob("DUCTUS_VTP_PRIME", 3)); }
 
-Stats sampled(Model& m, const std::vector<Plan>* writer, std::size_t n, std::uint64_t seed0) {
+Stats sampled(Model& m, const std::vector<Plan>* writer, std::size_t n, std::uint64_t seed0, std::uint64_t unprimed_seeds = 8) {
     Stats s;
     if (writer == nullptr) {
-        for (std::uint64_t k = 0; k < 8; ++k) s.add(sample_points(m, {n, seed0 + k, 0.0, {}}));
+        for (std::uint64_t k = 0; k < unprimed_seeds; ++k) s.add(sample_points(m, {n, seed0 + k, 0.0, {}}));
         return s;
     }
     std::uint64_t k = 0;
@@ -288,4 +288,55 @@ TEST_CASE("VTP sampling and generation: deterministic per seed, valid plans, kin
     Model dpp;  // a DPP cannot sample targets, a VTP cannot predict dynamics
     CHECK_THROWS_WITH(sample_points(dpp, {10, 1, 0.0, {}}), Catch::Contains("not a VTP"));
     CHECK_THROWS_WITH(predict_dynamics(f.model, p), Catch::Contains("not a DPP"));
+}
+
+// Style by fine-tuning (adapt_vtp, `train vtp --from`): the model of both writers, trained on for
+// 60 epochs on one writer's letters, samples toward that writer. Measured (Release, seeds 1–4):
+// mean |Δv| shift +0.026, +0.038, +0.031, +0.016 and mean |turn| shift +0.123, +0.116, +0.141,
+// +0.054 (adapted to jules − adapted to max; data +0.022 and +0.163): the priming test's quarter
+// of the data's difference on every seed. With the letters chained in another order one seed's
+// turn shift was +0.033, so asserted is: toward the writer in both statistics on every seed, by
+// at least that quarter on average, and the adapted samples still close to the writer's letters.
+TEST_CASE("VTP adaptation: fine-tuning on one writer's letters shifts the samples toward that writer", "[rmdn][vtp][slow]") {
+    double dv_sum = 0, turn_sum = 0;
+    Stats sj, sm;
+    for (std::uint64_t seed = 1; seed <= 4; ++seed) {
+        Fixture& f = fixture_for(seed);
+        sj = stats_of(f.jules);
+        sm = stats_of(f.max);
+        auto adapted = [&](const std::vector<Plan>& writer, std::uint64_t s) {
+            std::vector<std::vector<Plan>> group(1);
+            for (std::size_t i = 0; i < writer.size(); ++i) {
+                group[0].push_back(writer[i]);
+                for (Plan& q : augment_targets(writer[i], 4, 0.002, s + i)) group[0].push_back(std::move(q));
+            }
+            TrainConfig c;
+            c.seq_length = 48;
+            c.batch = 16;
+            c.epochs = static_cast<int>(knob("DUCTUS_VTP_ADAPT_EPOCHS", 60));
+            c.patience = c.epochs;
+            c.keep = 1.0;
+            c.learning_rate = knob("DUCTUS_VTP_ADAPT_LR", 3e-3);
+            c.validation_fraction = 0.0;
+            c.seed = seed;
+            return adapt_vtp(f.model, make_chains(group, 3, 17), c).model;
+        };
+        Model mj = adapted(f.jules, 500), mm = adapted(f.max, 600);
+        REQUIRE(mj.shape.hidden == f.model.shape.hidden);
+        const Stats aj = sampled(mj, nullptr, 250, 100, 32), am = sampled(mm, nullptr, 250, 100, 32);
+        const double dv = mean(aj.lengths) - mean(am.lengths), turn = mean(aj.turns) - mean(am.turns);
+        if (print_table())
+            std::printf("adapted | %d | %.4f / %.4f | %+.4f | %.3f / %.3f | %+.3f | KS |dv| to own writer %.3f / %.3f\n", static_cast<int>(seed),
+                        mean(aj.lengths), mean(am.lengths), dv, mean(aj.turns), mean(am.turns), turn, ks(aj.lengths, sj.lengths),
+                        ks(am.lengths, sm.lengths));
+        INFO("training seed " << seed);
+        CHECK(dv > 0);
+        CHECK(turn > 0);
+        CHECK(ks(aj.lengths, sj.lengths) < 0.15);
+        CHECK(ks(am.lengths, sm.lengths) < 0.15);
+        dv_sum += dv;
+        turn_sum += turn;
+    }
+    CHECK(dv_sum / 4 >= 0.25 * (mean(sj.lengths) - mean(sm.lengths)));
+    CHECK(turn_sum / 4 >= 0.25 * (mean(sj.turns) - mean(sm.turns)));
 }

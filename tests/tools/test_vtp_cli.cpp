@@ -66,3 +66,26 @@ TEST_CASE("train vtp and generate from the command line: same seed, byte-identic
     CHECK_THAT(r.err, Contains("cut.vtp") && Contains("truncated at byte"));
     CHECK_FALSE(std::filesystem::exists(dir.file("x.json")));
 }
+
+TEST_CASE("train vtp --from fine-tunes a shape model on one writer's letters, keeping its architecture", "[rmdn][vtp][cli]") {
+    TempDir dir;
+    const std::string base = dir.file("shapes.vtp"), jules = dir.file("jules.vtp");
+    REQUIRE(run_ductus("train vtp " + kDir + "jules/A.gml " + kDir + "max/B.gml -o " + base + kTiny).exit_code == 0);
+    // The architecture options are the base model's: --hidden 8 here is not applied.
+    CommandResult r = run_ductus("train vtp " + kDir + "jules/C.gml " + kDir + "jules/D.gml --from " + base + " -o " + jules +
+                                 " --augment 6 --hidden 8 --seq 10 --epochs 3 -q --json");
+    INFO(r.err);
+    REQUIRE(r.exit_code == 0);
+    CHECK_THAT(r.out, Contains("\"epochs_run\":3"));
+    CHECK_THAT(slurp(jules), Contains("\"hidden\": 16"));
+    CHECK(slurp(jules) != slurp(base));
+    // Fine-tuning is for shape models; a DPP file is refused by kind.
+    const std::string dpp = dir.file("style.dpp");
+    REQUIRE(run_ductus("train dpp " + kDir + "jules/A.gml -o " + dpp + kTiny).exit_code == 0);
+    r = run_ductus("train vtp " + kDir + "jules/C.gml --from " + dpp + " -o " + dir.file("x.vtp") + kTiny);
+    CHECK(r.exit_code == 2);
+    CHECK_THAT(r.err, Contains("dpp"));
+    r = run_ductus("train dpp " + kDir + "jules/C.gml --from " + base + " -o " + dir.file("y.dpp") + kTiny);
+    CHECK(r.exit_code == 2);
+    CHECK_THAT(r.err, Contains("--from"));
+}

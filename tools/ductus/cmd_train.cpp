@@ -39,6 +39,7 @@ struct TrainOptions {
     int layers = 2, hidden = 400, mixtures = 20;
     rmdn::TrainConfig config;
     std::string resume;
+    std::string from;  // vtp: fine-tune this trained model on the examples (few-shot style)
     bool json = false;
     bool quiet = false;
 };
@@ -85,8 +86,13 @@ void run_train(const TrainOptions& o) {
         }
         plans.insert(plans.end(), std::make_move_iterator(more.begin()), std::make_move_iterator(more.end()));
     }
-    std::optional<rmdn::Model> resume;
+    std::optional<rmdn::Model> resume, from;
     if (!o.resume.empty()) resume = rmdn::parse_model(read_input(o.resume), o.resume, o.kind);
+    if (!o.from.empty()) {
+        if (!vtp) throw InputError("--from: fine-tuning is for vtp models (a DPP learns a style from one example as it is)");
+        if (!o.resume.empty()) throw InputError("--from and --resume: give one (a checkpoint already holds its starting point)");
+        from = rmdn::parse_model(read_input(o.from), o.from, "vtp");
+    }
     const rmdn::Shape shape{vtp ? 3 : 5, o.hidden, o.layers, o.mixtures, vtp};
     ProgressBar bar("train", !o.quiet && ::isatty(STDERR_FILENO));
     auto progress = [&](const rmdn::EpochReport& r) {
@@ -109,8 +115,9 @@ void run_train(const TrainOptions& o) {
         for (const Plan& p : plans) strokes += stroke_count(p);
         std::cerr << "ductus: training on " << sequences << " sequences (" << strokes << " strokes, " << o.examples.size()
                   << " examples); Ctrl-C writes a checkpoint\n";
-        result = vtp ? rmdn::train_vtp_points(chains, shape, o.config, progress, &g_interrupted, resume ? &*resume : nullptr)
-                     : rmdn::train_dpp(plans, shape, o.config, progress, &g_interrupted, resume ? &*resume : nullptr);
+        result = from ? rmdn::adapt_vtp(*from, chains, o.config, progress, &g_interrupted)
+                 : vtp ? rmdn::train_vtp_points(chains, shape, o.config, progress, &g_interrupted, resume ? &*resume : nullptr)
+                       : rmdn::train_dpp(plans, shape, o.config, progress, &g_interrupted, resume ? &*resume : nullptr);
     }
     bar.finish();
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -174,6 +181,8 @@ void setup_train(CLI::App& root) {
         ->check(CLI::Range(1, 256));
     cmd->add_option("--seed", c.seed, "Seed for initialisation, augmentation, shuffling and dropout")->capture_default_str();
     cmd->add_option("--resume", opts->resume, "Continue from a checkpoint written on Ctrl-C (same examples and options)");
+    cmd->add_option("--from", opts->from, "vtp: fine-tune this trained shape model on the examples (e.g. one writer's letters) "
+                                          "instead of starting afresh; its architecture and normalisation are kept");
     cmd->add_flag("--json", opts->json, "Print a JSON summary on stdout");
     cmd->add_flag("-q,--quiet", opts->quiet, "No progress bar");
     cmd->callback([opts] { run_train(*opts); });

@@ -50,6 +50,11 @@ std::vector<std::vector<VtpPoint>> make_chains(std::span<const std::vector<Plan>
 DppTraining train_vtp_points(std::span<const std::vector<VtpPoint>> sequences, const Shape& shape, const TrainConfig& config,
                              const std::function<void(const EpochReport&)>& progress = {}, const std::atomic<bool>* stop = nullptr,
                              const Model* resume = nullptr);
+/// Fine-tunes a trained VTP on a few sequences (one writer's examples, make_chains): training starts
+/// from `base` (its shape, normalisation and weights) with a fresh optimiser. Few-shot style: the
+/// shapes it then samples lean toward those examples.
+DppTraining adapt_vtp(const Model& base, std::span<const std::vector<VtpPoint>> sequences, const TrainConfig& config,
+                      const std::function<void(const EpochReport&)>& progress = {}, const std::atomic<bool>* stop = nullptr);
 /// train_vtp_points on one sequence per plan.
 DppTraining train_vtp(std::span<const Plan> plans, const Shape& shape, const TrainConfig& config,
                       const std::function<void(const EpochReport&)>& progress = {}, const std::atomic<bool>* stop = nullptr,
