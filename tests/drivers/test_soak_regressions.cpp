@@ -184,7 +184,6 @@ TEST_CASE("soak: after a reset while drawing (ALARM:3), an unlocking resume find
     // journal's window matched: "cannot tell how far the device got".
     const auto m = motion::load_machine("grbl-servo");
     const auto program = strokes_program();
-    const auto states = link::gcode_states(program);
     for (const int after : {4, 9, 20, 30}) {
         sim::SimGrbl grbl(sim::grbl_options_for(m));
         Adapter dev(grbl);

@@ -95,12 +95,11 @@ void run_serve(const ServeOptions& o) {
     }
     if (o.json) {
         const auto& s = server.stats();
-        nlohmann::json summary{{"device", o.kind}, {"pty", server.slave_path()}, {"bytes_in", s.bytes_in},
-                                    {"bytes_out", s.bytes_out}, {"connections", s.connections},
-                                    {"virtual_s", s.virtual_s}, {"real_s", s.real_s}};
+        nlohmann::json summary{{"device", o.kind},         {"pty", server.slave_path()}, {"bytes_in", s.bytes_in},
+                               {"bytes_out", s.bytes_out}, {"connections", s.connections},  {"virtual_s", s.virtual_s},
+                               {"real_s", s.real_s}};
         if (grbl != nullptr) summary["state"] = grbl->state_name();
-        std::cout << summary.dump()
-                  << std::endl;
+        std::cout << summary.dump() << std::endl;
     }
 }
 

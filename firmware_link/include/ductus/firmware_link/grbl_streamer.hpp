@@ -136,9 +136,9 @@ private:
     double started_, last_rx_, last_probe_ = -1e9, status_sent_at_ = -1e9, last_ack_at_ = -1e9;
     bool status_outstanding_ = false, idle_confirmed_ = false, expecting_reset_ = false;
     bool unlock_requested_ = false;  ///< $X queued once for unlock_alarm
-    std::optional<double> welcomed_at_;
+    std::optional<double> welcomed_at_;            ///< welcome seen while connecting; waiting for its status report
     std::optional<double> idle_with_lines_since_;  ///< Idle reported while lines await their answers
-    [[nodiscard]] double dwell_in_flight_s() const;  ///< welcome seen while connecting; waiting for its status report
+    [[nodiscard]] double dwell_in_flight_s() const;
     std::deque<std::string> internal_;  // $$, $C, $X waiting to go out
     std::vector<GrblEvent> events_;
 };
