@@ -576,7 +576,8 @@ int SimGrbl::execute_system_line(const std::string& line) {
     const int n = static_cast<int>(parameter);
     if (value < 0.0) return kStatusNegative;
     if (!settings_.known(n)) return kStatusInvalidStatement;
-    if (GrblSettings::is_integer_setting(n)) value = std::trunc(value);
+    // GRBL keeps its integer settings in a byte (uint8_t int_value = trunc(value)): the low byte.
+    if (GrblSettings::is_integer_setting(n)) value = std::fmod(std::trunc(value), 256.0);
     if (n == 0 && value < 3) return kStatusStepPulseMin;
     if (n == 20 && value != 0.0 && !settings_.homing()) return kStatusSoftLimitError;
     if (n >= 100 && n <= 102 && value * settings_.get(n + 10) > kMaxStepRateHz * 60.0) return kStatusMaxStepRate;

@@ -1,6 +1,7 @@
 // Inputs found by the fuzz targets (tests/fuzz, docs/fuzzing.md), kept as regression tests.
 #include <catch2/catch.hpp>
 
+#include <cmath>
 #include <string>
 
 #include "ductus/sim/sim_grbl.hpp"
@@ -48,6 +49,21 @@ TEST_CASE("fuzz: negative setting numbers are invalid statements", "[fuzz][sim]"
     CHECK_THAT(answer(grbl, "$-99999999999=1"), Contains("error:3"));
     CHECK_THAT(answer(grbl, "$-1=1"), Contains("error:3"));
     CHECK_THAT(answer(grbl, "$110=1000"), Contains("ok"));
+}
+
+TEST_CASE("fuzz: integer settings beyond a byte are kept as GRBL keeps them, in a byte", "[fuzz][sim]") {
+    // fuzz_sim_grbl (session 3, two inputs): "$10=3001300000" stored 3.0e9, and the next status
+    // report converted the status mask to int (UB). GRBL stores integer settings as uint8_t.
+    SimGrbl grbl;
+    grbl.advance_to(0.1);
+    CHECK_THAT(answer(grbl, "$10=3001300000"), Contains("ok"));
+    CHECK(grbl.settings().get(10) == 3001300000.0 - 11723828.0 * 256.0);  // the low byte: 32
+    CHECK_THAT(answer(grbl, "?"), Contains("<Idle|"));
+    CHECK_THAT(answer(grbl, "$10=105777777777"), Contains("ok"));
+    CHECK(grbl.settings().get(10) == std::fmod(105777777777.0, 256.0));
+    CHECK_THAT(answer(grbl, "?"), Contains("<Idle|"));
+    CHECK_THAT(answer(grbl, "$10=2"), Contains("ok"));
+    CHECK(grbl.settings().get(10) == 2.0);
 }
 
 TEST_CASE("fuzz: targets beyond the step counters' range do not move the machine", "[fuzz][sim]") {
