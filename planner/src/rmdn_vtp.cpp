@@ -161,6 +161,20 @@ DppTraining train_vtp_points(std::span<const std::vector<VtpPoint>> sequences, c
                                data.size(), config, progress, stop, resume);
 }
 
+DppTraining adapt_vtp(const Model& base, std::span<const std::vector<VtpPoint>> sequences, const TrainConfig& config,
+                      const std::function<void(const EpochReport&)>& progress, const std::atomic<bool>* stop) {
+    std::vector<std::vector<VtpPoint>> data;
+    for (const auto& pts : sequences)
+        if (pts.size() >= 2) data.push_back(pts);
+    if (data.empty()) throw InputError("no target sequences to adapt to (each example needs two targets)");
+    const auto make = [&](const Normalisation& n) {
+        std::vector<Sequence> seqs;
+        for (const auto& d : data) seqs.push_back(make_vtp_sequence(d, n));
+        return seqs;
+    };
+    return detail::train_model("vtp", base.shape, base.norm, vtp_digest(data), make, data.size(), config, progress, stop, nullptr, &base);
+}
+
 DppTraining train_vtp(std::span<const Plan> plans, const Shape& shape, const TrainConfig& config,
                       const std::function<void(const EpochReport&)>& progress, const std::atomic<bool>* stop, const Model* resume) {
     std::vector<std::vector<VtpPoint>> data;
@@ -184,8 +198,8 @@ std::vector<VtpPoint> sample_points(Model& model, const TargetSampleOptions& o) 
     float x[3];
     std::vector<VtpPoint> out;
     out.reserve(o.targets);
-    if (o.prime != nullptr) {
-        for (const VtpPoint& p : vtp_points(*o.prime)) {
+    if (!o.primes.empty()) {
+        for (const VtpPoint& p : chain_points(o.primes)) {
             vtp_input(p, n, x);
             run.step(x);
         }
@@ -199,11 +213,14 @@ std::vector<VtpPoint> sample_points(Model& model, const TargetSampleOptions& o) 
         VtpPoint p;
         p.dv = {detail::denormalise(z1, n, 0, -kMaxStep, kMaxStep, 0.0), detail::denormalise(z2, n, 1, -kMaxStep, kMaxStep, 0.0)};
         p.pen_up = run.pen_up();
-        if (out.empty()) {  // after priming, the new tag starts a gesture at the origin
-            p.dv = {};
+        if (out.empty()) {
+            // After a prime: the drawn jump leads to the new tag, which starts a gesture at the
+            // origin; the network goes on from the jump (as after a letter of a training chain).
             p.pen_up = true;
+            out.push_back({Vec2{}, true});
+        } else {
+            out.push_back(p);
         }
-        out.push_back(p);
         vtp_input(p, n, x);
         run.step(x);
     }

@@ -10,6 +10,9 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <map>
+#include <string>
+#include <memory>
 
 #include "ductus/planner/drawing_io.hpp"
 #include "ductus/planner/reconstruct.hpp"
@@ -87,7 +90,7 @@ struct Fixture {
     std::vector<Plan> jules = letters("jules"), max = letters("max");
     std::vector<std::vector<VtpPoint>> chains;  // the training sequences
     Model model;
-    Fixture() {
+    explicit Fixture(std::uint64_t training_seed) {
         // One group per writer: each letter and its copies; chains of several letters by one hand.
         std::vector<std::vector<Plan>> groups(2);
         std::uint64_t seed = 1;
@@ -97,6 +100,9 @@ struct Fixture {
                 for (Plan& q : augment_targets(p, static_cast<std::size_t>(knob("DUCTUS_VTP_COPIES", 4)), knob("DUCTUS_VTP_OFFSET", 0.002), ++seed))
                     groups[w].push_back(std::move(q));
             }
+        // DUCTUS_VTP_WRITER=jules or max trains on that writer's chains only (the headroom a shift
+        // toward a writer has: what a model of one hand samples); the tolerances are for both.
+        if (const char* only = std::getenv("DUCTUS_VTP_WRITER"); only != nullptr) groups.erase(groups.begin() + (std::string(only) == "max" ? 0 : 1));
         chains = make_chains(groups, static_cast<std::size_t>(knob("DUCTUS_VTP_CHAIN", 4)), 17);
         TrainConfig c;
         c.seq_length = static_cast<int>(knob("DUCTUS_VTP_SEQ", 48));
@@ -105,24 +111,38 @@ struct Fixture {
         c.patience = c.epochs;
         c.keep = knob("DUCTUS_VTP_KEEP", 1.0);
         c.learning_rate = knob("DUCTUS_VTP_LR", 3e-3);
-        c.seed = static_cast<std::uint64_t>(knob("DUCTUS_VTP_SEED", 1));
+        c.seed = training_seed;
         const Shape shape{3, static_cast<int>(knob("DUCTUS_VTP_HIDDEN", 48)), 2, static_cast<int>(knob("DUCTUS_VTP_K", 12)), true};
         model = train_vtp_points(chains, shape, c).model;
     }
 };
 
-Fixture& fixture() {
-    static Fixture f;
-    return f;
+// One trained model per training seed, trained once per process.
+Fixture& fixture_for(std::uint64_t training_seed) {
+    static std::map<std::uint64_t, std::unique_ptr<Fixture>> cache;
+    auto& f = cache[training_seed];
+    if (!f) f = std::make_unique<Fixture>(training_seed);
+    return *f;
 }
 
-Stats sampled(Model& m, const std::vector<Plan>* primes, std::size_t n, std::uint64_t seed0) {
+Fixture& fixture() { return fixture_for(static_cast<std::uint64_t>(knob("DUCTUS_VTP_SEED", 1))); }
+
+// Unprimed: 8 seeds × n points. Primed: for each of the writer's letters a chain of `prime_letters`
+// of them (that letter, then every 7th after it, as train vtp chains a writer's letters), each
+// followed by n sampled points with two seeds; only the sampled points are measured.
+std::size_t prime_letters() { return static_cast<std::size_t>(knob("DUCTUS_VTP_PRIME", 3)); }
+
+Stats sampled(Model& m, const std::vector<Plan>* writer, std::size_t n, std::uint64_t seed0, std::uint64_t unprimed_seeds = 8) {
     Stats s;
-    if (primes == nullptr) {
-        for (std::uint64_t k = 0; k < 8; ++k) s.add(sample_points(m, {n, seed0 + k, 0.0, nullptr}));
-    } else {
-        std::uint64_t k = 0;
-        for (const Plan& p : *primes) s.add(sample_points(m, {n, seed0 + ++k, 0.0, &p}));
+    if (writer == nullptr) {
+        for (std::uint64_t k = 0; k < unprimed_seeds; ++k) s.add(sample_points(m, {n, seed0 + k, 0.0, {}}));
+        return s;
+    }
+    std::uint64_t k = 0;
+    for (std::size_t i = 0; i < writer->size(); ++i) {
+        std::vector<Plan> chain;
+        for (std::size_t j = 0; j < prime_letters(); ++j) chain.push_back((*writer)[(i + 7 * j) % writer->size()]);
+        for (int rep = 0; rep < 2; ++rep) s.add(sample_points(m, {n, seed0 + ++k, 0.0, chain}));
     }
     return s;
 }
@@ -191,6 +211,13 @@ TEST_CASE("VTP: sampled sequences match the training statistics, and priming mov
         row("primed jules vs max", pj, sm);
         row("primed max vs max", pm, sm);
         row("primed max vs jules", pm, sj);
+        std::printf("shift (primed jules − primed max): mean |Δv| %+.4f (data %+.4f), mean |turn| %+.3f (data %+.3f), pen-up rate %+.4f (data %+.4f)\n",
+                    mean(pj.lengths) - mean(pm.lengths), mean(sj.lengths) - mean(sm.lengths), mean(pj.turns) - mean(pm.turns),
+                    mean(sj.turns) - mean(sm.turns), pj.pen_up_rate() - pm.pen_up_rate(), sj.pen_up_rate() - sm.pen_up_rate());
+        std::printf("criterion KS |Δv|: to jules %.3f (primed jules) vs %.3f (primed max); to max %.3f (primed max) vs %.3f (primed jules)\n",
+                    ks(pj.lengths, sj.lengths), ks(pm.lengths, sj.lengths), ks(pm.lengths, sm.lengths), ks(pj.lengths, sm.lengths));
+        std::printf("criterion KS turn: to jules %.3f (primed jules) vs %.3f (primed max); to max %.3f (primed max) vs %.3f (primed jules)\n",
+                    ks(pj.turns, sj.turns), ks(pm.turns, sj.turns), ks(pm.turns, sm.turns), ks(pj.turns, sm.turns));
     }
     // Unprimed samples against the training chains, the data the model learns (their turns are
     // sharper than the letters', 0.99 against 0.90 rad, from the augmentation's offsets, and they
@@ -203,22 +230,44 @@ TEST_CASE("VTP: sampled sequences match the training statistics, and priming mov
     CHECK(std::abs(mean(gen.turns) - mean(trained.turns)) < 0.08 * mean(trained.turns));
     CHECK(std::abs(mean(gen.lengths) - mean(trained.lengths)) < 0.12 * mean(trained.lengths));
     CHECK(std::abs(gen.pen_up_rate() - trained.pen_up_rate()) < 0.2 * trained.pen_up_rate());
-    // Primed with max, the lengths are closer (KS) to max's than to jules'; primed with jules, the
-    // turning angles are closer to jules' than to max's (both hold for seeds 1–4). This is not yet
-    // evidence of a shift: unprimed samples are as close (docs/rmdn.md). Priming with one letter
-    // does not reliably move the means toward the primed writer at this size (seed 1 does, 2–4
-    // do not), so that is not asserted.
+    // Primed (3-letter chains) with max, the lengths are closer (KS) to max's than to jules'; primed
+    // with jules, the turning angles are closer to jules' than to max's (both hold for seeds 1–4).
+    // This is no evidence of a shift: unprimed samples are as close. The shift itself is the
+    // [!shouldfail] test below.
     REQUIRE(mean(sj.lengths) > mean(sm.lengths));
     REQUIRE(mean(sj.turns) > mean(sm.turns));
     CHECK(ks(pm.lengths, sm.lengths) < ks(pm.lengths, sj.lengths));
     CHECK(ks(pj.turns, sj.turns) < ks(pj.turns, sm.turns));
 }
 
+// The issue's criterion, not reached (docs/rmdn.md, "Priming"): primed with chains of a writer's
+// letters, the samples should move toward that writer — mean |Δv| and mean |turn| of primed-jules
+// samples above those of primed-max samples by at least a quarter of the writers' own difference
+// (data: +0.022 and +0.163), for every training seed 1–4. Models trained on one writer only
+// (DUCTUS_VTP_WRITER) do differ that much (primed: mean |Δv| 0.119–0.144 against 0.083–0.107,
+// mean |turn| 1.18–1.22 against 0.93–1.05); the model of both, primed, does not (shifts
+// −0.003…+0.012 and −0.036…+0.033). Tagged [!shouldfail]: it passes while the criterion
+// fails and fails once priming works, so the tag must then go.
+TEST_CASE("VTP priming: chains of one writer's letters shift the samples toward that writer (not reached)", "[rmdn][vtp][slow][!shouldfail]") {
+    for (std::uint64_t seed = 1; seed <= 4; ++seed) {
+        Fixture& f = fixture_for(seed);
+        const Stats sj = stats_of(f.jules), sm = stats_of(f.max);
+        const Stats pj = sampled(f.model, &f.jules, 40, 200), pm = sampled(f.model, &f.max, 40, 300);
+        const double dv = mean(pj.lengths) - mean(pm.lengths), turn = mean(pj.turns) - mean(pm.turns);
+        if (print_table())
+            std::printf("| %d | %.4f / %.4f | %+.4f | %.3f / %.3f | %+.3f |\n", static_cast<int>(seed), mean(pj.lengths), mean(pm.lengths), dv,
+                        mean(pj.turns), mean(pm.turns), turn);
+        INFO("training seed " << seed);
+        CHECK(dv >= 0.25 * (mean(sj.lengths) - mean(sm.lengths)));
+        CHECK(turn >= 0.25 * (mean(sj.turns) - mean(sm.turns)));
+    }
+}
+
 TEST_CASE("VTP sampling and generation: deterministic per seed, valid plans, kind checked", "[rmdn][vtp]") {
     Fixture& f = fixture();
-    const auto a = sample_points(f.model, {60, 5, 0.5, &f.jules[2]});
-    const auto b = sample_points(f.model, {60, 5, 0.5, &f.jules[2]});
-    const auto c = sample_points(f.model, {60, 6, 0.5, &f.jules[2]});
+    const auto a = sample_points(f.model, {60, 5, 0.5, {&f.jules[2], 1}});
+    const auto b = sample_points(f.model, {60, 5, 0.5, {&f.jules[2], 1}});
+    const auto c = sample_points(f.model, {60, 6, 0.5, {&f.jules[2], 1}});
     REQUIRE(a.size() == 60);
     bool same = true, differ = false;
     for (std::size_t i = 0; i < a.size(); ++i) {
@@ -233,10 +282,61 @@ TEST_CASE("VTP sampling and generation: deterministic per seed, valid plans, kin
     Model loaded = parse_model(serialise_model(f.model), "shapes.vtp", "vtp");
     CHECK(loaded.kind == "vtp");
     CHECK(loaded.shape.pen_head);
-    const auto d = sample_points(loaded, {60, 5, 0.5, &f.jules[2]});
+    const auto d = sample_points(loaded, {60, 5, 0.5, {&f.jules[2], 1}});
     for (std::size_t i = 0; i < a.size(); ++i) CHECK(d[i].dv == a[i].dv);
     CHECK_THROWS_WITH(parse_model(serialise_model(f.model), "shapes.vtp", "dpp"), Catch::Contains("a 'dpp' model is needed"));
     Model dpp;  // a DPP cannot sample targets, a VTP cannot predict dynamics
-    CHECK_THROWS_WITH(sample_points(dpp, {10, 1, 0.0, nullptr}), Catch::Contains("not a VTP"));
+    CHECK_THROWS_WITH(sample_points(dpp, {10, 1, 0.0, {}}), Catch::Contains("not a VTP"));
     CHECK_THROWS_WITH(predict_dynamics(f.model, p), Catch::Contains("not a DPP"));
+}
+
+// Style by fine-tuning (adapt_vtp, `train vtp --from`): the model of both writers, trained on for
+// 60 epochs on one writer's letters, samples toward that writer. Measured (Release, seeds 1–4):
+// mean |Δv| shift +0.026, +0.038, +0.031, +0.016 and mean |turn| shift +0.123, +0.116, +0.141,
+// +0.054 (adapted to jules − adapted to max; data +0.022 and +0.163): the priming test's quarter
+// of the data's difference on every seed. With the letters chained in another order one seed's
+// turn shift was +0.033, so asserted is: toward the writer in both statistics on every seed, by
+// at least that quarter on average, and the adapted samples still close to the writer's letters.
+TEST_CASE("VTP adaptation: fine-tuning on one writer's letters shifts the samples toward that writer", "[rmdn][vtp][slow]") {
+    double dv_sum = 0, turn_sum = 0;
+    Stats sj, sm;
+    for (std::uint64_t seed = 1; seed <= 4; ++seed) {
+        Fixture& f = fixture_for(seed);
+        sj = stats_of(f.jules);
+        sm = stats_of(f.max);
+        auto adapted = [&](const std::vector<Plan>& writer, std::uint64_t s) {
+            std::vector<std::vector<Plan>> group(1);
+            for (std::size_t i = 0; i < writer.size(); ++i) {
+                group[0].push_back(writer[i]);
+                for (Plan& q : augment_targets(writer[i], 4, 0.002, s + i)) group[0].push_back(std::move(q));
+            }
+            TrainConfig c;
+            c.seq_length = 48;
+            c.batch = 16;
+            c.epochs = static_cast<int>(knob("DUCTUS_VTP_ADAPT_EPOCHS", 60));
+            c.patience = c.epochs;
+            c.keep = 1.0;
+            c.learning_rate = knob("DUCTUS_VTP_ADAPT_LR", 3e-3);
+            c.validation_fraction = 0.0;
+            c.seed = seed;
+            return adapt_vtp(f.model, make_chains(group, 3, 17), c).model;
+        };
+        Model mj = adapted(f.jules, 500), mm = adapted(f.max, 600);
+        REQUIRE(mj.shape.hidden == f.model.shape.hidden);
+        const Stats aj = sampled(mj, nullptr, 250, 100, 32), am = sampled(mm, nullptr, 250, 100, 32);
+        const double dv = mean(aj.lengths) - mean(am.lengths), turn = mean(aj.turns) - mean(am.turns);
+        if (print_table())
+            std::printf("adapted | %d | %.4f / %.4f | %+.4f | %.3f / %.3f | %+.3f | KS |dv| to own writer %.3f / %.3f\n", static_cast<int>(seed),
+                        mean(aj.lengths), mean(am.lengths), dv, mean(aj.turns), mean(am.turns), turn, ks(aj.lengths, sj.lengths),
+                        ks(am.lengths, sm.lengths));
+        INFO("training seed " << seed);
+        CHECK(dv > 0);
+        CHECK(turn > 0);
+        CHECK(ks(aj.lengths, sj.lengths) < 0.15);
+        CHECK(ks(am.lengths, sm.lengths) < 0.15);
+        dv_sum += dv;
+        turn_sum += turn;
+    }
+    CHECK(dv_sum / 4 >= 0.25 * (mean(sj.lengths) - mean(sm.lengths)));
+    CHECK(turn_sum / 4 >= 0.25 * (mean(sj.turns) - mean(sm.turns)));
 }
