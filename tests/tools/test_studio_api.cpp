@@ -288,3 +288,20 @@ TEST_CASE("fuzz: a request whose error message quotes bytes that are not UTF-8 s
     }
     CHECK(http_request(port, "GET", "/api/config").status == 200);  // still up
 }
+
+TEST_CASE("fuzz: a drawing that lasts hours is refused, not compiled for minutes", "[studio][fuzz]") {
+    // fuzz_studio_api (session 3): one stroke of dt 4·10⁴ s made /api/export/svg and /api/compile
+    // sample hours of motion (44 s of CPU for one request, holding a worker).
+    StudioProcess studio({"--sim-speed", "0"});
+    const int port = studio.port();
+    const std::string plan = R"({"plan": {"gestures": [{"targets": [[0, 0], [12, 8], [6, 14]], "strokes": [{"dt": 0.4, "theta": 0.2}, {"dt": 4E4, "theta": 0.3}]}]}})";
+    for (const char* path : {"/api/compile", "/api/export/svg", "/api/trajectory", "/api/export/plan"}) {
+        const HttpResponse r = http_request(port, "POST", path, plan);
+        INFO(path << ": " << r.body);
+        CHECK(r.status == 400);
+        CHECK_THAT(r.body, Contains("lasts") && Contains("600 s"));
+    }
+    const std::string ok = R"({"plan": {"gestures": [{"targets": [[0, 0], [12, 8], [6, 14]], "strokes": [{"dt": 0.4, "theta": 0.2}, {"dt": 0.5, "theta": 0.3}]}]}})";
+    CHECK(http_request(port, "POST", "/api/export/svg", ok).status == 200);
+    CHECK(http_request(port, "GET", "/api/config").status == 200);
+}

@@ -71,6 +71,17 @@ std::string string_field(const json& j, const char* name, std::string fallback, 
 }
 
 /// The plan in field `name`: sizes checked before the full parse, then the planner's own validation.
+void check_duration(const Plan& plan, std::string_view field) {
+    const PlanMotion motion(plan);
+    const double span = motion.end_time() - motion.start_time();
+    if (!(span <= kStudioMaxSeconds)) {
+        char buf[160];
+        std::snprintf(buf, sizeof buf, "the drawing lasts %.0f s; the studio takes drawings of up to %.0f s (use ductus compile for longer ones)",
+                      span, kStudioMaxSeconds);
+        fail(std::string(field), buf);
+    }
+}
+
 Plan plan_field(const json& j, const char* name = "plan") {
     const auto it = j.find(name);
     if (it == j.end()) fail(name, std::string("'") + name + "' is required");
@@ -96,6 +107,7 @@ Plan plan_field(const json& j, const char* name = "plan") {
     try {
         Plan p = plan_from_json(doc, name);
         if (p.gestures.empty()) fail(std::string(name) + ".gestures", "the plan has no gestures (a gesture needs two targets)");
+        check_duration(p, name);
         return p;
     } catch (const InputError& e) {
         fail(name, e.what());
@@ -215,7 +227,7 @@ StudioReply StudioApi::dispatch(std::string_view method, std::string_view path, 
                            {"primes", primes},
                            {"machine", machine_info(config_.machine)},
                            {"port", config_.port},
-                           {"limits", {{"max_targets", kStudioMaxTargets}, {"max_body_bytes", kStudioMaxBodyBytes}}}});
+                           {"limits", {{"max_targets", kStudioMaxTargets}, {"max_body_bytes", kStudioMaxBodyBytes}, {"max_seconds", kStudioMaxSeconds}}}});
     }
     if (method == "GET" && path == "/api/plot/status") return json_reply(plot_->status());
     if (method != "POST") return error_reply({405, "method", std::string(method) + " " + std::string(path) + ": not supported"});
@@ -341,6 +353,7 @@ StudioReply StudioApi::dispatch(std::string_view method, std::string_view path, 
             fail("text", e.what());
         }
         if (stroke_count(plan) + plan.gestures.size() > kStudioMaxTargets) fail("text", "the drawing has more than " + std::to_string(kStudioMaxTargets) + " targets");
+        check_duration(plan, "text");
         return json_reply({{"plan", plan_to_json(plan)}, {"format", std::string(to_string(f))}, {"strokes", stroke_count(plan)}});
     }
     if (path == "/api/export/plan") {

@@ -21,6 +21,9 @@ class PlotSession;
 inline constexpr std::size_t kStudioMaxBodyBytes = 4 * 1024 * 1024;
 inline constexpr std::size_t kStudioMaxTargets = 10'000;
 inline constexpr double kStudioMaxSamples = 200'000;
+/// A drawing longer than this is refused: compiling or previewing hours of motion would hold a
+/// worker for minutes (fuzz_studio_api: one stroke of dt 4·10⁴ s took 44 s of CPU).
+inline constexpr double kStudioMaxSeconds = 600;
 
 struct StudioModel {
     std::string name;  ///< as the page lists it (file name without folders)
