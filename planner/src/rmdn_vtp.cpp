@@ -143,13 +143,17 @@ std::vector<std::vector<VtpPoint>> make_chains(std::span<const std::vector<Plan>
     return out;
 }
 
-DppTraining train_vtp_points(std::span<const std::vector<VtpPoint>> sequences, const Shape& shape_in, const TrainConfig& config,
-                             const std::function<void(const EpochReport&)>& progress, const std::atomic<bool>* stop, const Model* resume) {
+namespace {
+
+// Training and fine-tuning differ only in where shape, normalisation and weights come from:
+// `init` (fine-tuning), `resume` (a checkpoint), or fresh.
+DppTraining train_vtp_sequences(std::span<const std::vector<VtpPoint>> sequences, Shape shape, const TrainConfig& config,
+                                const std::function<void(const EpochReport&)>& progress, const std::atomic<bool>* stop,
+                                const Model* resume, const Model* init) {
     std::vector<std::vector<VtpPoint>> data;
     for (const auto& pts : sequences)
         if (pts.size() >= 2) data.push_back(pts);
     if (data.empty()) throw InputError("no target sequences to learn from (each example needs two targets)");
-    Shape shape = shape_in;
     shape.inputs = 3;
     shape.pen_head = true;
     const auto make = [&](const Normalisation& n) {
@@ -157,22 +161,21 @@ DppTraining train_vtp_points(std::span<const std::vector<VtpPoint>> sequences, c
         for (const auto& d : data) seqs.push_back(make_vtp_sequence(d, n));
         return seqs;
     };
-    return detail::train_model("vtp", shape, resume != nullptr ? resume->norm : fit_vtp_normalisation(data), vtp_digest(data), make,
-                               data.size(), config, progress, stop, resume);
+    const Normalisation norm = init != nullptr ? init->norm : resume != nullptr ? resume->norm : fit_vtp_normalisation(data);
+    return detail::train_model("vtp", init != nullptr ? init->shape : shape, norm, vtp_digest(data), make, data.size(), config, progress,
+                               stop, resume, init);
+}
+
+}  // namespace
+
+DppTraining train_vtp_points(std::span<const std::vector<VtpPoint>> sequences, const Shape& shape, const TrainConfig& config,
+                             const std::function<void(const EpochReport&)>& progress, const std::atomic<bool>* stop, const Model* resume) {
+    return train_vtp_sequences(sequences, shape, config, progress, stop, resume, nullptr);
 }
 
 DppTraining adapt_vtp(const Model& base, std::span<const std::vector<VtpPoint>> sequences, const TrainConfig& config,
                       const std::function<void(const EpochReport&)>& progress, const std::atomic<bool>* stop) {
-    std::vector<std::vector<VtpPoint>> data;
-    for (const auto& pts : sequences)
-        if (pts.size() >= 2) data.push_back(pts);
-    if (data.empty()) throw InputError("no target sequences to adapt to (each example needs two targets)");
-    const auto make = [&](const Normalisation& n) {
-        std::vector<Sequence> seqs;
-        for (const auto& d : data) seqs.push_back(make_vtp_sequence(d, n));
-        return seqs;
-    };
-    return detail::train_model("vtp", base.shape, base.norm, vtp_digest(data), make, data.size(), config, progress, stop, nullptr, &base);
+    return train_vtp_sequences(sequences, base.shape, config, progress, stop, nullptr, &base);
 }
 
 DppTraining train_vtp(std::span<const Plan> plans, const Shape& shape, const TrainConfig& config,
