@@ -2,7 +2,8 @@
 # The whole test suite: set-up, build, then every test under ctest. The studio's real-browser test
 # also needs Debian's chromium and playwright-core from npm (tests/browser); they are installed here
 # when possible (DUCTUS_SKIP_BROWSER=1 skips that), and the test is registered only when present.
-# Then the suite runs again under ASan + UBSan (scripts/sanitize.sh; DUCTUS_SKIP_SANITIZE=1 skips it).
+# Then clang-tidy's default checks over every source (scripts/tidy.sh; DUCTUS_SKIP_TIDY=1 skips it),
+# and the suite runs again under ASan + UBSan (scripts/sanitize.sh; DUCTUS_SKIP_SANITIZE=1 skips it).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ./scripts/setup.sh
@@ -25,7 +26,12 @@ if [ "${DUCTUS_SKIP_BROWSER:-0}" != "1" ]; then
 fi
 ctest --test-dir "${BUILD_DIR:-build}" --output-on-failure -j "$(nproc)" --timeout 600
 echo "test.sh: build and tests took ${SECONDS} s"
-# Second pass: the suite under ASan + UBSan in build-sanitize/ (scripts/sanitize.sh).
+if [ "${DUCTUS_SKIP_TIDY:-0}" != "1" ]; then
+  started=$SECONDS
+  BUILD_DIR="${BUILD_DIR:-build}" ./scripts/tidy.sh
+  echo "test.sh: clang-tidy took $((SECONDS - started)) s"
+fi
+# Last pass: the suite under ASan + UBSan in build-sanitize/ (scripts/sanitize.sh).
 if [ "${DUCTUS_SKIP_SANITIZE:-0}" != "1" ]; then
   started=$SECONDS
   ./scripts/sanitize.sh

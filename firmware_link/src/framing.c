@@ -1,8 +1,6 @@
 /* Framed set-point protocol: CRC, encoder, parser and the device (MCU) side. See framing.h. */
 #include "ductus/firmware_link/framing.h"
 
-#include <string.h>
-
 uint16_t dl_crc16(const uint8_t* data, size_t n, uint16_t crc) {
     for (size_t i = 0; i < n; ++i) {
         crc = (uint16_t)(crc ^ (uint16_t)((uint16_t)data[i] << 8));
@@ -18,7 +16,7 @@ size_t dl_encode(uint8_t seq, const uint8_t* payload, size_t payload_len, uint8_
     if (payload_len > DL_MAX_PAYLOAD || cap < len) return 0;
     out[0] = (uint8_t)len;
     out[1] = seq;
-    if (payload_len > 0) memcpy(out + 2, payload, payload_len);
+    for (size_t i = 0; i < payload_len; ++i) out[2 + i] = payload[i];
     const uint16_t crc = dl_crc16(out, payload_len + 2, 0xFFFFu);
     out[len - 3] = (uint8_t)(crc >> 8);
     out[len - 2] = (uint8_t)(crc & 0xFFu);
@@ -26,7 +24,11 @@ size_t dl_encode(uint8_t seq, const uint8_t* payload, size_t payload_len, uint8_
     return len;
 }
 
-void dl_parser_init(dl_parser* p) { memset(p, 0, sizeof *p); }
+/* Assigning a zeroed static keeps the C library out of the MCU side (and clang-tidy quiet). */
+void dl_parser_init(dl_parser* p) {
+    static const dl_parser zero;
+    *p = zero;
+}
 
 dl_parse_result dl_parser_feed(dl_parser* p, uint8_t byte) {
     if (p->hunting) {
@@ -70,7 +72,8 @@ const uint8_t* dl_parser_payload(const dl_parser* p) { return p->buf + 2; }
 size_t dl_parser_payload_len(const dl_parser* p) { return (size_t)p->buf[0] - DL_FRAME_OVERHEAD; }
 
 void dl_device_init(dl_device* d) {
-    memset(d, 0, sizeof *d);
+    static const dl_device zero;
+    *d = zero;
     dl_parser_init(&d->parser);
 }
 

@@ -11,30 +11,6 @@
 namespace ductus::link {
 namespace {
 
-struct Word {
-    char letter;
-    double value;
-};
-
-std::vector<Word> words_of(std::string_view line) {
-    // Numbers by hand: strtod would read "0X0" as hexadecimal and swallow the next word.
-    const std::string s = grbl_canonical_length_text(line);
-    std::vector<Word> out;
-    std::size_t i = 0;
-    while (i < s.size()) {
-        const char c = s[i++];
-        if (!std::isalpha(static_cast<unsigned char>(c))) continue;
-        std::size_t j = i;
-        if (j < s.size() && (s[j] == '-' || s[j] == '+')) ++j;
-        const std::size_t digits_from = j;
-        while (j < s.size() && (std::isdigit(static_cast<unsigned char>(s[j])) || s[j] == '.')) ++j;
-        if (j == digits_from) continue;
-        out.push_back({c, std::strtod(s.substr(i, j - i).c_str(), nullptr)});
-        i = j;
-    }
-    return out;
-}
-
 std::string fmt(double v) {
     char buf[32];
     std::snprintf(buf, sizeof buf, "%.3f", v);
@@ -56,20 +32,39 @@ bool pen_differs(const GcodeState& a, const GcodeState& b) {
 }
 
 bool is_motion_line(std::string_view line) {
-    for (const Word& w : words_of(line)) {
+    for (const GcodeWord& w : gcode_words(line)) {
         if (w.letter == 'X' || w.letter == 'Y' || w.letter == 'Z') return true;
     }
     return false;
 }
 
 bool is_dwell(std::string_view line) {
-    for (const Word& w : words_of(line)) {
+    for (const GcodeWord& w : gcode_words(line)) {
         if (w.letter == 'G' && std::abs(w.value - 4) < 1e-9) return true;
     }
     return false;
 }
 
 }  // namespace
+
+std::vector<GcodeWord> gcode_words(std::string_view line) {
+    // Numbers by hand: strtod would read "0X0" as hexadecimal and swallow the next word.
+    const std::string s = grbl_canonical_length_text(line);
+    std::vector<GcodeWord> out;
+    std::size_t i = 0;
+    while (i < s.size()) {
+        const char c = s[i++];
+        if (!std::isalpha(static_cast<unsigned char>(c))) continue;
+        std::size_t j = i;
+        if (j < s.size() && (s[j] == '-' || s[j] == '+')) ++j;
+        const std::size_t digits_from = j;
+        while (j < s.size() && (std::isdigit(static_cast<unsigned char>(s[j])) || s[j] == '.')) ++j;
+        if (j == digits_from) continue;
+        out.push_back({c, std::strtod(s.substr(i, j - i).c_str(), nullptr)});
+        i = j;
+    }
+    return out;
+}
 
 bool gcode_is_motion(std::string_view line) { return is_motion_line(line); }
 
@@ -79,11 +74,11 @@ bool GcodeState::same_place(const GcodeState& o, double tol_mm) const {
 }
 
 void apply_gcode_line(GcodeState& st, std::string_view line) {
-    const auto words = words_of(line);
+    const auto words = gcode_words(line);
     double nx = st.x, ny = st.y, nz = st.z;
     bool axis = false, g92 = false, spindle_on = false, spindle_off = false, dwell = false;
     std::optional<double> s_word;
-    for (const Word& w : words) {
+    for (const GcodeWord& w : words) {
         const double scale = st.inches ? 25.4 : 1.0;
         switch (w.letter) {
         case 'G': {

@@ -3,6 +3,14 @@
 #include <array>
 #include <cmath>
 
+// GCC needs ivdep to vectorise the sample loops; clang has no such pragma and relies on the
+// restrict-qualified pointers alone.
+#if defined(__clang__)
+#define DUCTUS_IVDEP
+#else
+#define DUCTUS_IVDEP _Pragma("GCC ivdep")
+#endif
+
 namespace ductus::detail {
 namespace {
 
@@ -55,7 +63,7 @@ inline void sin_cos(double x, double& s, double& c) {
 void accumulate_straight(const StrokeKernel& kernel, const Coefficients& c, const double* __restrict times, std::size_t n, double* __restrict px,
                          double* __restrict py, double* __restrict vx, double* __restrict vy) {
     const StrokeKernel k = kernel;  // a local copy cannot alias the outputs
-#pragma GCC ivdep
+DUCTUS_IVDEP
     for (std::size_t j = 0; j < n; ++j) {
         double w;
         double speed;
@@ -71,7 +79,7 @@ void accumulate_arc(const StrokeKernel& kernel, const Coefficients& c, const dou
                     double* __restrict py, double* __restrict vx, double* __restrict vy) {
     const StrokeKernel k = kernel;  // a local copy cannot alias the outputs
     const double s_vel = k.h;
-#pragma GCC ivdep
+DUCTUS_IVDEP
     for (std::size_t j = 0; j < n; ++j) {
         double w;
         double speed;

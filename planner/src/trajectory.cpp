@@ -8,6 +8,18 @@
 
 namespace ductus {
 
+std::vector<double> time_grid(double first, double last, double rate_hz) {
+    if (!(rate_hz > 0.0) || !std::isfinite(rate_hz)) throw InputError("time grid: the rate must be positive and finite");
+    std::vector<double> times;
+    if (!(last >= first)) return times;
+    const double steps = std::floor((last - first) * rate_hz + 1e-9 * rate_hz);
+    if (!(steps < 5e8)) throw InputError("time grid: more than 5e8 times; lower the rate");
+    const auto n = static_cast<std::size_t>(steps) + 1;
+    times.reserve(n);
+    for (std::size_t k = 0; k < n; ++k) times.push_back(first + static_cast<double>(k) / rate_hz);
+    return times;
+}
+
 Trajectory sample_plan(const Plan& plan, double rate_hz) {
     if (!std::isfinite(rate_hz) || rate_hz <= 0.0)
         throw InputError("sample rate must be a positive number of Hz, got " + std::to_string(rate_hz));

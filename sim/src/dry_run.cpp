@@ -4,9 +4,10 @@
 #include <chrono>
 #include <cmath>
 #include <deque>
-#include <map>
+#include <optional>
 #include <unordered_map>
 
+#include "ductus/firmware_link/gcode_state.hpp"
 #include "ductus/motion/firmware_model.hpp"
 #include "ductus/planner/errors.hpp"
 #include "ductus/sim/grbl_planner.hpp"
@@ -75,41 +76,42 @@ Trajectory sample_pieces(const std::vector<Piece>& pieces, double rate_hz) {
     return out;
 }
 
-// Reads letter/value words of a G-code line (comments stripped).
-std::map<char, double> words(std::string_view line) {
-    std::map<char, double> w;
-    std::string s;
-    bool paren = false;
-    for (char c : line) {
-        if (paren) {
-            paren = c != ')';
-            continue;
+// What one G-code line asks for, as far as the timing of a run goes.
+struct GcodeLine {
+    std::optional<double> x, y, z, feed, s_word;
+    double dwell_s = 0.0;
+    std::optional<int> motion_mode;  ///< 0 (G0) or 1 (G1)
+    std::optional<bool> absolute, inches, spindle_on;
+    bool dwell = false;
+    bool other_code = false;  ///< a G or M code not modelled here: the firmware synchronises on it
+    [[nodiscard]] bool has_axis() const { return x || y || z; }
+};
+
+GcodeLine read_gcode_line(std::string_view text) {
+    GcodeLine l;
+    for (const link::GcodeWord& w : link::gcode_words(text)) {
+        switch (w.letter) {
+        case 'G':
+            if (w.value == 0 || w.value == 1) l.motion_mode = static_cast<int>(w.value);
+            else if (w.value == 4) l.dwell = true;
+            else if (w.value == 90 || w.value == 91) l.absolute = w.value == 90;
+            else if (w.value == 20 || w.value == 21) l.inches = w.value == 20;
+            else l.other_code = true;
+            break;
+        case 'M':
+            if (w.value == 3 || w.value == 4 || w.value == 5) l.spindle_on = w.value != 5;
+            else l.other_code = true;
+            break;
+        case 'X': l.x = w.value; break;
+        case 'Y': l.y = w.value; break;
+        case 'Z': l.z = w.value; break;
+        case 'F': l.feed = w.value; break;
+        case 'S': l.s_word = w.value; break;
+        case 'P': l.dwell_s = w.value; break;
+        default: break;
         }
-        if (c == '(') {
-            paren = true;
-            continue;
-        }
-        if (c == ';') break;
-        if (c == ' ' || c == '\t' || c == '\r') continue;
-        s += static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
     }
-    std::size_t i = 0;
-    while (i < s.size()) {
-        const char letter = s[i++];
-        std::size_t j = i;
-        while (j < s.size() && (std::isdigit(static_cast<unsigned char>(s[j])) || s[j] == '.' || s[j] == '-' || s[j] == '+')) ++j;
-        if (j > i && letter >= 'A' && letter <= 'Z') {
-            const double v = std::strtod(s.substr(i, j - i).c_str(), nullptr);
-            if (letter == 'G' || letter == 'M') {
-                w[letter == 'G' ? (v == 4 ? 'D' : v == 0 ? '0' : v == 1 ? '1' : v == 90 ? 'a' : v == 91 ? 'r' : v == 20 ? 'i' : v == 21 ? 'm' : '?')
-                               : (v == 3 || v == 4 ? '3' : v == 5 ? '5' : '?')] = v;
-            } else {
-                w[letter] = v;
-            }
-        }
-        i = j;
-    }
-    return w;
+    return l;
 }
 
 // The firmware plans every run of moves between synchronising commands (dwells, pen/spindle
@@ -149,32 +151,28 @@ std::vector<Piece> gcode_pieces(std::string_view text, const motion::MachineProf
     while (start < text.size()) {
         std::size_t end = text.find('\n', start);
         if (end == std::string_view::npos) end = text.size();
-        const auto w = words(text.substr(start, end - start));
+        const GcodeLine l = read_gcode_line(text.substr(start, end - start));
         start = end + 1;
+        if (l.inches) inches = *l.inches;
+        if (l.absolute) absolute = *l.absolute;
         const double unit = inches ? 25.4 : 1.0;
-        if (w.count('i')) inches = true;
-        if (w.count('m')) inches = false;
-        if (w.count('a')) absolute = true;
-        if (w.count('r')) absolute = false;
-        if (w.count('F')) feed = w.at('F') * (inches ? 25.4 : 1.0);
+        if (l.feed) feed = *l.feed * unit;
         // Spindle (pen) changes synchronise: the planner runs empty first.
-        if (w.count('S') || w.count('3') || w.count('5') || w.count('D') || w.count('?')) flush();
-        if (w.count('S')) spindle_s = w.at('S');
-        if (w.count('3')) spindle_on = true;
-        if (w.count('5')) spindle_on = false;
-        if (w.count('0')) motion = 0;
-        if (w.count('1')) motion = 1;
-        if (w.count('D')) {
-            const double p = w.count('P') ? w.at('P') : 0.0;
-            pieces.push_back({t, t + p, {x, y}, {x, y}, pen(), false, {}});
-            t += p;
+        if (l.s_word || l.spindle_on || l.dwell || l.other_code) flush();
+        if (l.s_word) spindle_s = *l.s_word;
+        if (l.spindle_on) spindle_on = *l.spindle_on;
+        if (l.motion_mode) motion = *l.motion_mode;
+        if (l.dwell) {
+            pieces.push_back({t, t + l.dwell_s, {x, y}, {x, y}, pen(), false, {}});
+            t += l.dwell_s;
             continue;
         }
-        if (!(w.count('X') || w.count('Y') || w.count('Z'))) continue;
-        double nx = x, ny = y, nz = z;
-        if (w.count('X')) nx = absolute ? w.at('X') * unit : x + w.at('X') * unit;
-        if (w.count('Y')) ny = absolute ? w.at('Y') * unit : y + w.at('Y') * unit;
-        if (w.count('Z')) nz = absolute ? w.at('Z') * unit : z + w.at('Z') * unit;
+        if (!l.has_axis()) continue;
+        auto target = [&](const std::optional<double>& word, double now) {
+            if (!word) return now;
+            return absolute ? *word * unit : now + *word * unit;
+        };
+        const double nx = target(l.x, x), ny = target(l.y, y), nz = target(l.z, z);
         motion::FirmwareBlock b = motion::firmware_block({x, y, z}, {nx, ny, nz}, lim);
         if (b.length > 0.0) {  // a line of no steps is dropped by the firmware
             b.feed = motion == 0 ? 1e300 : feed / 60.0;  // G0 runs at the axes' rates
@@ -292,7 +290,7 @@ Fidelity compare(const Trajectory& planned, const Trajectory& executed, double g
     {
         SpeedLookup vp(planned), ve(executed);
         double num = 0.0, den = 0.0;
-        for (double t = t0; t <= t1; t += 1.0 / grid_hz) {
+        for (const double t : time_grid(t0, t1, grid_hz)) {
             const double a = vp.at(t), b = ve.at(t);
             num += (b - a) * (b - a);
             den += a * a;
@@ -303,7 +301,7 @@ Fidelity compare(const Trajectory& planned, const Trajectory& executed, double g
         const double k = f.duration_ratio > 0.0 ? f.duration_ratio : 1.0;
         SpeedLookup vp(planned), ve(executed);
         double num = 0.0, den = 0.0;
-        for (double t = planned.start_time(); t <= planned.end_time(); t += 1.0 / grid_hz) {
+        for (const double t : time_grid(planned.start_time(), planned.end_time(), grid_hz)) {
             const double a = vp.at(t);
             const double b = k * ve.at(executed.start_time() + k * (t - planned.start_time()));
             num += (b - a) * (b - a);

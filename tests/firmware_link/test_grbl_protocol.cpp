@@ -99,3 +99,17 @@ TEST_CASE("G-code words without spaces parse (no hexadecimal surprises)") {
     CHECK(st.x == 0);
     CHECK(st.y == 0);
 }
+
+TEST_CASE("gcode_words reads letters and decimals in order, skipping comments and bare letters") {
+    const auto w = gcode_words("g1x0X1 (a comment: G0 X9) y-2.5 z+.5 F ; M5");
+    REQUIRE(w.size() == 5);  // F has no number; M5 is behind the ';'
+    const std::string letters{w[0].letter, w[1].letter, w[2].letter, w[3].letter, w[4].letter};
+    CHECK(letters == "GXXYZ");
+    CHECK(w[0].value == 1);
+    CHECK(w[1].value == 0);
+    CHECK(w[2].value == 1);
+    CHECK(w[3].value == -2.5);
+    CHECK(w[4].value == 0.5);
+    CHECK(gcode_words("").empty());
+    CHECK(gcode_words("(only a comment)").empty());
+}

@@ -1,8 +1,10 @@
 // Properties of the ΣΛ closed form over seeded random plans.
 #include <catch2/catch.hpp>
 
+#include <cmath>
 #include <random>
 
+#include "ductus/planner/errors.hpp"
 #include "ductus/planner/plan_json.hpp"
 #include "ductus/planner/sigma_lognormal.hpp"
 #include "ductus/planner/trajectory.hpp"
@@ -94,8 +96,7 @@ TEST_CASE("batch evaluation equals scalar evaluation", "[sigma][property]") {
     for (int trial = 0; trial < 200; ++trial) {
         const Gesture g = random_gesture(rng);
         const GestureMotion motion(g);
-        std::vector<double> times;
-        for (double t = motion.start_time() - 0.05; t < motion.end_time() + 2.0; t += 0.0037) times.push_back(t);
+        const std::vector<double> times = time_grid(motion.start_time() - 0.05, motion.end_time() + 2.0, 1.0 / 0.0037);
         std::vector<Vec2> pos(times.size());
         std::vector<Vec2> vel(times.size());
         motion.evaluate(times, pos, vel);
@@ -119,7 +120,7 @@ TEST_CASE("theta -> 0 is continuous", "[sigma][property]") {
         Gesture bent = g;
         for (auto& s : bent.strokes) s.theta = theta;
         const GestureMotion motion(bent);
-        for (double t = straight.start_time(); t <= straight.end_time(); t += 0.01) {
+        for (const double t : time_grid(straight.start_time(), straight.end_time(), 100.0)) {
             INFO("theta " << theta << " t " << t);
             CHECK(distance(motion.position(t), straight.position(t)) <= 100.0 * std::abs(theta) + 1e-9);
             CHECK(distance(motion.velocity(t), straight.velocity(t)) <= 1000.0 * std::abs(theta) + 1e-9);
@@ -167,4 +168,19 @@ TEST_CASE("sampling lands on multiples of 1/rate inside each gesture, on the pla
     const std::vector<double> times{motion.gesture_end(0) + 0.5 * plan.pen_up_gap};
     const Trajectory gap = sample_plan_at(plan, times);
     CHECK_FALSE(gap.samples[0].pen_down);
+}
+
+TEST_CASE("time_grid steps from the index: no drift, the last time included, bad rates refused", "[trajectory]") {
+    const std::vector<double> g = time_grid(0.25, 10.25, 1000.0);
+    REQUIRE(g.size() == 10001);
+    CHECK(g.front() == 0.25);
+    CHECK(g.back() == Approx(10.25).margin(1e-12));
+    // Summing 1/1000 ten thousand times drifts by ~1e-13 s; the grid stays within rounding.
+    for (std::size_t k = 0; k < g.size(); k += 997) CHECK(std::abs(g[k] - (0.25 + static_cast<double>(k) * 1e-3)) < 1e-13);
+    CHECK(time_grid(1.0, 1.0, 50.0) == std::vector<double>{1.0});
+    CHECK(time_grid(2.0, 1.0, 50.0).empty());
+    CHECK(time_grid(0.0, 0.0999999999999, 10.0).size() == 2);  // 0.1 within 1e-9 s counts
+    CHECK_THROWS_AS(time_grid(0.0, 1.0, 0.0), InputError);
+    CHECK_THROWS_AS(time_grid(0.0, 1.0, std::nan("")), InputError);
+    CHECK_THROWS_AS(time_grid(0.0, 1e9, 1e3), InputError);
 }

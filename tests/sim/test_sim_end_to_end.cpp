@@ -125,3 +125,26 @@ TEST_CASE("ductus sim run writes the report fields and the files", "[sim][e2e][c
     const auto mismatch = test::run_ductus("sim run " + dir.file("loops.ebb") + " --machine grbl-servo");
     CHECK(mismatch.exit_code == 2);
 }
+
+TEST_CASE("the planned timeline reads inches, comments, lower case and words without spaces as GRBL does", "[sim][gcode]") {
+    const motion::MachineProfile m = motion::preset("grbl-servo");
+    const std::string mm = "G21 G90\nG0 X10 Y5\nM3 S1000\nG1 X30 Y5 F1200\nG4 P0.25\nG1 X30 Y20\nM5\n";
+    // 10 mm = 0.3937007874 in; 1200 mm/min = 47.244094488 in/min.
+    const std::string in = "g20 (inches from here) g90\nG0X0.3937007874Y0.1968503937\nm3s1000\n"
+                           "g1 x1.181102362 y0.1968503937 f47.244094488 ; draw\nG4P0.25\nG1X1.181102362Y0.787401575\nM5\n";
+    const Trajectory a = sim::planned_from_program(mm, sim::ProgramKind::gcode, m, 500.0);
+    const Trajectory b = sim::planned_from_program(in, sim::ProgramKind::gcode, m, 500.0);
+    REQUIRE(a.samples.size() > 100);
+    REQUIRE(b.samples.size() == a.samples.size());
+    for (std::size_t k = 0; k < a.samples.size(); ++k) {
+        INFO("sample " << k << " t " << a.samples[k].t);
+        CHECK(distance(a.samples[k].position, b.samples[k].position) < 1e-6);
+        CHECK(a.samples[k].pen_down == b.samples[k].pen_down);
+    }
+    // Pen down for the 20 mm line, the dwell and the 15 mm line: about (20 + 15) / 20 mm/s + 0.25 s.
+    double down_s = 0.0;
+    for (std::size_t k = 1; k < a.samples.size(); ++k)
+        if (a.samples[k].pen_down) down_s += a.samples[k].t - a.samples[k - 1].t;
+    CHECK(down_s > 1.75 + 0.25);
+    CHECK(down_s < 1.75 + 0.25 + 0.5);
+}

@@ -44,8 +44,7 @@ void run_sigma_bench(const std::vector<std::string>&) {
     }
     // The kernel alone, without building Sample records: the figure the model evaluation reaches.
     const GestureMotion motion(plan.gestures.front());
-    std::vector<double> times;
-    for (double t = motion.start_time(); t <= motion.end_time(); t += 1.0 / rate) times.push_back(t);
+    const std::vector<double> times = time_grid(motion.start_time(), motion.end_time(), rate);
     std::vector<Vec2> pos(times.size());
     std::vector<Vec2> vel(times.size());
     std::size_t kernel_samples = 0;

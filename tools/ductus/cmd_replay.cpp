@@ -154,7 +154,7 @@ double drawing_speed_error(const Trajectory& planned, const Trajectory& executed
     double num = 0.0, den = 0.0;
     for (std::size_t g = 0; g < p.size(); ++g) {
         const double end = std::max(p[g].back().first, e[g].back().first);
-        for (double t = 0.0; t <= end; t += 1.0 / grid_hz) {
+        for (const double t : time_grid(0.0, end, grid_hz)) {
             const double a = speed_at(p[g], t), b = speed_at(e[g], t);
             num += (b - a) * (b - a);
             den += a * a;

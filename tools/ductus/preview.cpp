@@ -49,12 +49,18 @@ void extend(Vec2& lo, Vec2& hi, Vec2 p) {
     hi = {std::max(hi.x, p.x), std::max(hi.y, p.y)};
 }
 
+// Adds "Mx y" (first point) or "Lx y" to SVG path data, piece by piece: `"M" + fmt(…)` trips
+// a GCC 12 -Wrestrict false positive.
+void append_path_point(std::string& d, Vec2 q) {
+    d += d.empty() ? 'M' : 'L';
+    d += fmt(q.x);
+    d += ' ';
+    d += fmt(q.y);
+}
+
 std::string polyline(const std::vector<Vec2>& pts, const Mapping& m) {
     std::string d;
-    for (std::size_t i = 0; i < pts.size(); ++i) {
-        const Vec2 q = m.map(pts[i]);
-        d += (i == 0 ? "M" : "L") + fmt(q.x) + " " + fmt(q.y);
-    }
+    for (const Vec2 p : pts) append_path_point(d, m.map(p));
     return d;
 }
 
@@ -228,7 +234,7 @@ std::string render_svg(const Preview& preview) {
             const std::size_t n = std::min(s.t.size(), s.speed.size());
             const std::size_t stride = std::max<std::size_t>(1, n / 4000);
             for (std::size_t i = 0; i < n; i += stride)
-                d += (d.empty() ? "M" : "L") + fmt(px(s.t[i])) + " " + fmt(py(std::isfinite(s.speed[i]) ? s.speed[i] : 0.0));
+                append_path_point(d, {px(s.t[i]), py(std::isfinite(s.speed[i]) ? s.speed[i] : 0.0)});
             svg += "<path fill=\"none\" stroke=\"" + s.color + "\" stroke-width=\"1.2\" d=\"" + d + "\"/>\n";
             svg += "<text x=\"" + fmt(right - 6) + "\" y=\"" + fmt(legend_y) + "\" text-anchor=\"end\" fill=\"" + s.color +
                    "\">" + escape(s.label) + "</text>\n";

@@ -23,6 +23,16 @@ struct GcodeState {
     [[nodiscard]] bool same_place(const GcodeState& o, double tol_mm) const;
 };
 
+/// One letter/number word of a G-code line, such as G1 or X-2.5 (letter upper-case).
+struct GcodeWord {
+    char letter;
+    double value;
+};
+
+/// The words of a line in order, without comments and spaces. A letter without a number is skipped;
+/// numbers are read as decimals only, so "X0X1" is two words (strtod would read hexadecimal).
+std::vector<GcodeWord> gcode_words(std::string_view line);
+
 /// Applies one line to the state (unknown words are ignored; the device judges validity).
 void apply_gcode_line(GcodeState& state, std::string_view line);
 

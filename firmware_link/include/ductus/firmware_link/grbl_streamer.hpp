@@ -125,7 +125,7 @@ private:
     std::deque<InFlight> in_flight_;
     std::size_t in_flight_bytes_ = 0, max_in_flight_bytes_ = 0;
     std::size_t cursor_ = 0;
-    bool stopped_ = false, holding_ = false, stop_after_drain_ = false;
+    bool holding_ = false, stop_after_drain_ = false;
     std::size_t lines_sent_ = 0, lines_acked_ = 0, errors_ = 0, alarms_ = 0, check_errors_ = 0;
     std::string check_report_;
     long last_acked_index_ = -1, last_sent_index_ = -1;

@@ -27,6 +27,11 @@ struct Trajectory {
     [[nodiscard]] double end_time() const { return samples.empty() ? 0.0 : samples.back().t; }
 };
 
+/// first, first + 1/rate, first + 2/rate, … up to last (within 1e-9 s), each computed from its
+/// index so no rounding error accumulates. Empty when last < first. Throws InputError for a rate
+/// that is not positive and finite, or a grid of more than 5e8 times.
+std::vector<double> time_grid(double first, double last, double rate_hz);
+
 /// Samples at every multiple of 1/rate inside [start, end] of each gesture, on the plan clock,
 /// pen down, `segment` = gesture index. Throws InputError for a rate ≤ 0 or an invalid plan.
 Trajectory sample_plan(const Plan& plan, double rate_hz);
