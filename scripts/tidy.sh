@@ -7,6 +7,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$(pwd)
+root_re=$(printf '%s' "$root" | sed 's/[][\\.*^$+?(){}|]/\\&/g')  # the path as a literal in a regex
 build=${BUILD_DIR:-build}
 if ! command -v run-clang-tidy >/dev/null 2>&1; then
   SUDO=""; [ "$(id -u)" -eq 0 ] || SUDO="sudo"
@@ -19,10 +20,10 @@ fi
 modules='(planner|motion|firmware_link|drivers|sim|tools|tests)'
 log="$build/clang-tidy.log"
 # run-clang-tidy exits 0 on warnings; the verdict comes from the report.
-run-clang-tidy -j "$(nproc)" -p "$build" -quiet -header-filter="^$root/$modules/" \
-  "^$root/$modules/.*\.(cpp|c)$" >"$log" 2>&1 || true
+run-clang-tidy -j "$(nproc)" -p "$build" -quiet -header-filter="^$root_re/$modules/" \
+  "^$root_re/$modules/.*\.(cpp|c)$" >"$log" 2>&1 || true
 # Strip colours, keep diagnostics that point into the project.
-findings=$(sed 's/\x1b\[[0-9;]*m//g' "$log" | grep -E "^$root/.*: (warning|error):" | sort -u || true)
+findings=$(sed 's/\x1b\[[0-9;]*m//g' "$log" | grep -E "^$root_re/.*: (warning|error):" | sort -u || true)
 files=$(grep -c "^clang-tidy" "$log" || true)
 if [ "${files:-0}" -eq 0 ]; then
   echo "tidy: clang-tidy checked no file (report: $log)" >&2
