@@ -70,7 +70,7 @@ std::string string_field(const json& j, const char* name, std::string fallback, 
     return s;
 }
 
-/// The plan in field `name`: sizes checked before the full parse, then the planner's own validation.
+/// Refuses a plan longer than kStudioMaxSeconds, naming `field`.
 void check_duration(const Plan& plan, std::string_view field) {
     const PlanMotion motion(plan);
     const double span = motion.end_time() - motion.start_time();
@@ -82,6 +82,7 @@ void check_duration(const Plan& plan, std::string_view field) {
     }
 }
 
+/// The plan in field `name`: sizes checked before the full parse, then the planner's own validation.
 Plan plan_field(const json& j, const char* name = "plan") {
     const auto it = j.find(name);
     if (it == j.end()) fail(name, std::string("'") + name + "' is required");
