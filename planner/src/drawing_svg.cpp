@@ -274,6 +274,7 @@ private:
         // y grows upward from the bottom edge of the page (or from the origin with no known height).
         const Affine flip{1, 0, 0, -1, 0, h.value_or(0.0)};
         ctx.m = flip * to_mm;
+        if (w && h) trace_.page = PageSize{*w, *h};
         return ctx;
     }
 
