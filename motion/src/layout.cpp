@@ -26,8 +26,9 @@ std::string area_text(const WorkArea& w) {
 
 }  // namespace
 
-std::vector<PlacedGesture> layout(const Trajectory& input, const MachineProfile& m, const LayoutOptions& o) {
-    std::vector<PlacedGesture> out;
+LayoutResult layout_placed(const Trajectory& input, const MachineProfile& m, const LayoutOptions& o, bool clip) {
+    LayoutResult result;
+    std::vector<PlacedGesture>& out = result.gestures;
     // Count the runs first so each gesture's samples are allocated once.
     std::vector<std::size_t> sizes;
     {
@@ -67,41 +68,34 @@ std::vector<PlacedGesture> layout(const Trajectory& input, const MachineProfile&
         for (Sample& s : g.samples) {
             if (s.t < t0) throw InputError("trajectory times go backwards at t = " + std::to_string(s.t));
             s.t -= t0;
-            if (angle != 0.0) {
-                s.position = rotate(s.position, angle);
-                s.velocity = rotate(s.velocity, angle);
-            }
-            lo = {std::min(lo.x, s.position.x), std::min(lo.y, s.position.y)};
-            hi = {std::max(hi.x, s.position.x), std::max(hi.y, s.position.y)};
+            const Vec2 p = angle != 0.0 ? rotate(s.position, angle) : s.position;
+            lo = {std::min(lo.x, p.x), std::min(lo.y, p.y)};
+            hi = {std::max(hi.x, p.x), std::max(hi.y, p.y)};
         }
     }
-    if (out.empty() || o.fit == Fit::none) return out;
-    const WorkArea& w = m.work_area;
-    const double aw = w.width() - 2.0 * o.margin_mm;
-    const double ah = w.height() - 2.0 * o.margin_mm;
-    if (!(aw > 0.0 && ah > 0.0)) throw InputError("margin " + std::to_string(o.margin_mm) + " mm leaves no room on the work area");
-    const double bw = hi.x - lo.x;
-    const double bh = hi.y - lo.y;
-    double scale = o.scale;
-    if (!(scale > 0.0)) {
-        scale = std::numeric_limits<double>::infinity();
-        if (bw > 1e-12) scale = std::min(scale, aw / bw);
-        if (bh > 1e-12) scale = std::min(scale, ah / bh);
-        if (!std::isfinite(scale)) scale = 1.0;  // a single dot
-    }
-    const Vec2 centre_in = 0.5 * (lo + hi);
-    const Vec2 centre_out = 0.5 * (w.min + w.max);
+    if (out.empty()) return result;
+    result.placement = place_drawing(Box2{lo, hi}, m, o, o.slack_mm, clip);
+    const Affine2& t = result.placement.to_machine;
     for (PlacedGesture& g : out)
         for (Sample& s : g.samples) {
-            s.position = centre_out + scale * (s.position - centre_in);
-            s.velocity = scale * s.velocity;
+            s.position = t.apply(s.position);
+            s.velocity = t.apply_vector(s.velocity);
         }
-    return out;
+    return result;
 }
 
-std::size_t guard_envelope(std::vector<PlacedGesture>& gestures, const MachineProfile& m, bool clip) {
+std::vector<PlacedGesture> layout(const Trajectory& input, const MachineProfile& m, const LayoutOptions& o) {
+    return layout_placed(input, m, o).gestures;
+}
+
+std::size_t guard_envelope(std::vector<PlacedGesture>& gestures, const MachineProfile& m, bool clip, double slack_mm) {
     const WorkArea& w = m.work_area;
     Joints q{};
+    if (slack_mm > 0.0)
+        for (PlacedGesture& g : gestures)
+            for (Sample& s : g.samples)
+                if (!w.contains(s.position) && w.contains(s.position, slack_mm))
+                    s.position = {std::clamp(s.position.x, w.min.x, w.max.x), std::clamp(s.position.y, w.min.y, w.max.y)};
     auto inside = [&](Vec2 p) { return w.contains(p) && try_inverse(m.kinematics, p, q); };
     if (!clip) {
         for (std::size_t g = 0; g < gestures.size(); ++g)
@@ -114,7 +108,7 @@ std::size_t guard_envelope(std::vector<PlacedGesture>& gestures, const MachinePr
                 const std::string why = !w.contains(s.position) ? "outside the work area " + area_text(w)
                                                                 : "out of reach: " + unreachable_reason(m.kinematics, s.position);
                 throw InputError(where + ", " + why + " of machine '" + m.name +
-                                 "'; place it with --fit page (or --scale/--margin), or drop what lies outside with --clip");
+                                 "'; place it with --fit page (or --scale/--margin/--position), or drop what lies outside with --clip");
             }
         return 0;
     }
@@ -171,9 +165,9 @@ void order_gestures(std::vector<PlacedGesture>& gestures, Vec2 home) {
 }
 
 Fit parse_fit(std::string_view s) {
-    if (s == "none") return Fit::none;
+    if (s == "none" || s == "as-drawn") return Fit::none;
     if (s == "page") return Fit::page;
-    throw InputError("--fit must be none or page, got '" + std::string(s) + "'");
+    throw InputError("--fit must be none (as drawn) or page, got '" + std::string(s) + "'");
 }
 
 OutputFormat parse_format(std::string_view s) {

@@ -228,6 +228,13 @@ MachineProfile machine_from_json(const json& j, std::string_view source) {
                                       PenKind::servo, true);
         pen.up = pr.number("up", pen.up);
         pen.down = pr.number("down", pen.down);
+        for (const auto& [key, value] : {std::pair{"up_percent", &pen.up}, std::pair{"down_percent", &pen.down}}) {
+            if (!pr.find(key)) continue;
+            if (pen.kind != PenKind::ebb) fail(source, std::string("pen.") + key, "applies to ebb pens only");
+            const double percent = pr.number(key, 0.0);
+            if (percent < 0.0 || percent > 100.0) fail(source, std::string("pen.") + key, "must be within 0…100 %");
+            *value = std::round(ebb_servo_from_percent(percent));
+        }
         pen.z_feed = pr.number("z_feed", pen.z_feed);
         pen.z_acceleration = pr.number("z_acceleration", pen.z_acceleration);
         pen.lift_s = pr.number("lift_s", pen.lift_s);
@@ -258,6 +265,12 @@ MachineProfile machine_from_json(const json& j, std::string_view source) {
         Reader sr(*s, source, "setpoints");
         m.setpoints.rate_hz = sr.number("rate_hz", m.setpoints.rate_hz);
         sr.finish();
+    }
+    if (const json* pg = r.find("page")) {
+        Reader gr(*pg, source, "page");
+        m.page.y_down = gr.choice<bool>("y", {{"up", false}, {"down", true}}, false);
+        m.page.origin = gr.point("origin", m.page.origin);
+        gr.finish();
     }
     if (const json* t = r.find("travel")) {
         Reader tr(*t, source, "travel");
@@ -417,8 +430,12 @@ json machine_to_json(const MachineProfile& m) {
                 {"max_move_ms", m.ebb.max_move_ms}, {"chord_tolerance", m.ebb.chord_tolerance}};
     j["setpoints"] = {{"rate_hz", m.setpoints.rate_hz}};
     j["travel"] = {{"velocity", m.travel.velocity}, {"acceleration", m.travel.acceleration}};
+    j["page"] = {{"y", m.page.y_down ? "down" : "up"}, {"origin", point_json(m.page.origin)}};
     return j;
 }
+
+double ebb_servo_from_percent(double percent) { return 9855.0 + percent * (27831.0 - 9855.0) / 100.0; }
+double ebb_servo_percent(double position) { return (position - 9855.0) * 100.0 / (27831.0 - 9855.0); }
 
 std::vector<std::string> preset_names() {
     std::vector<std::string> names;

@@ -108,7 +108,19 @@ nlohmann::json report_to_json(const ProgramReport& r) {
             {"firmware_lag_s", r.firmware_lag_s},
             {"clipped_samples", r.clipped_samples},
             {"bbox_mm", {{"min", {r.bbox_min.x, r.bbox_min.y}}, {"max", {r.bbox_max.x, r.bbox_max.y}}}},
-            {"actuators", peaks}};
+            {"actuators", peaks},
+            {"page",
+             {{"paper", r.paper},
+              {"width_mm", r.paper_width_mm},
+              {"height_mm", r.paper_height_mm},
+              {"rotated", r.paper_rotated},
+              {"scale", r.placement_scale},
+              {"drawing_mm", {{"min", {r.page_bbox_min.x, r.page_bbox_min.y}}, {"max", {r.page_bbox_max.x, r.page_bbox_max.y}}}}}},
+            {"geometry", r.geometry},
+            {"input_deviation_mm", r.input_deviation_mm ? nlohmann::json(*r.input_deviation_mm) : nlohmann::json(nullptr)},
+            {"input_deviation_p99_mm", r.input_deviation_p99_mm ? nlohmann::json(*r.input_deviation_p99_mm) : nlohmann::json(nullptr)},
+            {"tolerance_mm", r.tolerance_mm},
+            {"warnings", r.warnings}};
 }
 
 }  // namespace ductus::motion

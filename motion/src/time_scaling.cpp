@@ -45,10 +45,43 @@ std::array<ActuatorDerivativePeaks, 2> actuator_peaks(const Kinematics& k, std::
     return peaks;
 }
 
-TimeScaling compute_time_scaling(const MachineProfile& m, std::span<const std::span<const Sample>> runs) {
+namespace {
+
+/// The run at every multiple of h from its start (and its end), positions interpolated linearly.
+std::vector<Sample> resample_every(std::span<const Sample> run, double h) {
+    std::vector<Sample> out;
+    if (run.empty()) return out;
+    const double t0 = run.front().t, t1 = run.back().t;
+    std::size_t i = 0;
+    for (std::size_t k = 0;; ++k) {
+        double t = t0 + static_cast<double>(k) * h;
+        const bool last = t >= t1;
+        if (last) t = t1;
+        while (i + 1 < run.size() && run[i + 1].t <= t) ++i;
+        Sample s = run[i];
+        if (i + 1 < run.size() && run[i + 1].t > run[i].t) {
+            const double f = (t - run[i].t) / (run[i + 1].t - run[i].t);
+            s.position = run[i].position + f * (run[i + 1].position - run[i].position);
+        }
+        s.t = t;
+        out.push_back(s);
+        if (last) break;
+    }
+    return out;
+}
+
+}  // namespace
+
+TimeScaling compute_time_scaling(const MachineProfile& m, std::span<const std::span<const Sample>> runs, double window_s) {
     TimeScaling s;
+    std::vector<Sample> coarse;
     for (const auto& run : runs) {
-        const auto p = actuator_peaks(m.kinematics, run);
+        std::span<const Sample> use = run;
+        if (window_s > 0.0) {
+            coarse = resample_every(run, window_s);
+            use = coarse;
+        }
+        const auto p = actuator_peaks(m.kinematics, use);
         for (std::size_t a = 0; a < 2; ++a) {
             s.raw[a].velocity = std::max(s.raw[a].velocity, p[a].velocity);
             s.raw[a].acceleration = std::max(s.raw[a].acceleration, p[a].acceleration);

@@ -178,13 +178,15 @@ Timing timing_for(const MachineProfile& m, OutputFormat f) {
 Timeline build_timeline(const Trajectory& input, const MachineProfile& m, const CompileOptions& o, Timing timing) {
     const double quantum = timing.quantum;
     Timeline tl;
-    tl.gestures = layout(input, m, o.layout);
-    tl.clipped = guard_envelope(tl.gestures, m, o.clip);
+    LayoutResult placed = layout_placed(input, m, o.layout, o.clip);
+    tl.gestures = std::move(placed.gestures);
+    tl.placement = std::move(placed.placement);
+    tl.clipped = guard_envelope(tl.gestures, m, o.clip, o.layout.slack_mm);
     if (o.layout.reorder) order_gestures(tl.gestures, m.home);
 
     std::vector<std::span<const Sample>> runs;
     for (const PlacedGesture& g : tl.gestures) runs.emplace_back(g.samples);
-    tl.scaling = compute_time_scaling(m, runs);
+    tl.scaling = compute_time_scaling(m, runs, o.derivative_window_s);
     tl.bbox_min = tl.bbox_max = m.home;
     bool first = true;
     for (PlacedGesture& g : tl.gestures) {
@@ -286,6 +288,15 @@ Program compile(const Trajectory& input, const MachineProfile& m, OutputFormat f
     r.clipped_samples = tl.clipped;
     r.bbox_min = tl.bbox_min;
     r.bbox_max = tl.bbox_max;
+    r.paper = tl.placement.paper.name;
+    r.paper_width_mm = tl.placement.paper.width_mm;
+    r.paper_height_mm = tl.placement.paper.height_mm;
+    r.paper_rotated = tl.placement.rotated;
+    r.placement_scale = tl.placement.scale;
+    r.page_bbox_min = tl.placement.drawing_page.min;
+    r.page_bbox_max = tl.placement.drawing_page.max;
+    r.warnings = tl.placement.notes;
+    r.placement = tl.placement;
     for (std::size_t a = 0; a < 2; ++a) {
         const ActuatorLimits& l = m.actuators[a];
         r.peaks.push_back({l.name, l.unit, tl.scaling.scaled[a].velocity, tl.scaling.scaled[a].acceleration,

@@ -39,6 +39,7 @@ struct Timeline {
     std::vector<PlacedGesture> gestures;  ///< placed, guarded, ordered, time-scaled (own clocks)
     std::vector<Phase> phases;
     TimeScaling scaling;
+    Placement placement;
     std::size_t clipped = 0;
     Vec2 bbox_min, bbox_max;
     double pen_down_mm = 0.0;

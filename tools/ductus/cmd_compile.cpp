@@ -27,16 +27,17 @@ struct CompileCliOptions {
     std::string encoding;  // set-points: csv | jsonl | frames (default: from the output's extension)
     double rate = 1000.0;
     LayoutFlags layout;
+    GeometryFlags geometry;
     bool json = false;
 };
 
 void run_compile(const CompileCliOptions& o) {
     const motion::MachineProfile m = motion::load_machine(o.machine);
     const motion::OutputFormat format = o.format.empty() ? motion::native_format(m) : motion::parse_format(o.format);
-    const Trajectory input = load_timed_input(o.input, o.rate);
-    motion::ProgramReport report;
     // Everything is computed (and the envelope guard passed) before any file is written.
-    const motion::Program program = motion::compile(input, m, format, o.layout.options(), &report);
+    const CompiledInput compiled = compile_input(o.input, m, format, o.layout, o.geometry, o.rate);
+    const motion::Program& program = compiled.program;
+    const motion::ProgramReport& report = compiled.report;
     const nlohmann::json report_json = motion::report_to_json(report);
     std::string text;
     if (format == motion::OutputFormat::setpoints) {
@@ -71,10 +72,12 @@ void setup_compile(CLI::App& root) {
         ->capture_default_str();
     cmd->add_option("--encoding", opts->encoding, "Set-points: csv, jsonl or frames (default: from the output's extension)")
         ->check(CLI::IsMember({"csv", "jsonl", "frames"}));
-    cmd->add_option("--report", opts->report, "Write the report (duration_s, time_scale, binding_limit, chord_error_mm, …) as JSON");
+    cmd->add_option("--report", opts->report,
+                    "Write the report (duration_s, time_scale, input_deviation_mm, input_deviation_p99_mm, page, warnings, …) as JSON");
     cmd->add_option("--svg", opts->svg, "Write an SVG preview of the program");
     cmd->add_option("--rate", opts->rate, "Sampling rate of plans before compiling, Hz")->capture_default_str()->check(CLI::Range(10.0, 20000.0));
     add_layout_flags(cmd, opts->layout);
+    add_geometry_flags(cmd, opts->geometry);
     cmd->add_flag("--json", opts->json, "Print the report on stdout as one JSON line (when -o is a file)");
     cmd->callback([opts] { run_compile(*opts); });
 }

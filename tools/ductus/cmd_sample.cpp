@@ -26,6 +26,7 @@ struct SampleOptions {
     bool json = false;
     std::string machine;
     LayoutFlags layout;
+    GeometryFlags geometry;
     bool fit_given = false;
 };
 
@@ -41,8 +42,8 @@ void run_sample(const SampleOptions& o) {
     } else {
         const motion::MachineProfile m = motion::load_machine(o.machine);
         // The plan is sampled densely for planning, then the timeline at --rate on the program clock.
-        const Trajectory input = load_timed_input(o.input, std::max(o.rate, 1000.0));
-        const motion::MachineTimeline timeline = motion::plan_timeline(input, m, o.layout.options(), o.rate);
+        const PreparedInput input = prepare_input(o.input, m, o.layout, o.geometry, std::max(o.rate, 1000.0));
+        const motion::MachineTimeline timeline = motion::plan_timeline(input.trajectory, m, input.options, o.rate);
         trajectory = timeline.trajectory;
         time_scale = timeline.scaling.k;
     }
@@ -68,6 +69,7 @@ void setup_sample(CLI::App& root) {
                     "Sample the planned program for this machine (preset or JSON profile): machine mm, program clock, "
                     "pen-up travel included");
     add_layout_flags(cmd, opts->layout);
+    add_geometry_flags(cmd, opts->geometry);
     cmd->callback([opts, cmd] {
         opts->fit_given = cmd->count("--fit") > 0;
         run_sample(*opts);

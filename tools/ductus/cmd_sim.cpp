@@ -167,6 +167,8 @@ void run_run(const RunOptions& o) {
         Preview p;
         p.title = o.program + " on " + m.name + " (simulated)";
         p.frame = Box{m.work_area.min, m.work_area.max};
+        p.y_down = m.page.y_down;
+        p.speed_unit = "mm/s";
         p.paths.push_back({"planned", "#999999", pen_down_polylines(r.planned), 2.5, false, 0.6});
         p.paths.push_back({"executed", "#d62728", pen_down_polylines(r.executed), 0.8, false, 1.0});
         p.speed_plots.push_back(speed_series(r.planned, "planned speed", "#7f7f7f"));

@@ -1,12 +1,88 @@
 #include "motion_cli.hpp"
 
 #include <cstdio>
+#include <iostream>
 
+#include "ductus/planner/drawing_io.hpp"
+#include "ductus/planner/errors.hpp"
+#include "ductus/planner/path_timing.hpp"
+#include "ductus/planner/plan_json.hpp"
+#include "ductus/planner/reconstruct.hpp"
 #include "ductus/planner/trajectory_io.hpp"
 #include "inputs.hpp"
 #include "io.hpp"
 
 namespace ductus::cli {
+namespace {
+
+std::vector<motion::Polyline> trace_polylines(const Trace& trace) {
+    std::vector<motion::Polyline> out;
+    out.reserve(trace.strokes.size());
+    for (const TraceStroke& s : trace.strokes) {
+        motion::Polyline l;
+        l.reserve(s.points.size());
+        for (const TracePoint& p : s.points) l.push_back(p.position);
+        out.push_back(std::move(l));
+    }
+    return out;
+}
+
+std::vector<motion::Polyline> trajectory_polylines(const Trajectory& t) {
+    std::vector<motion::Polyline> out;
+    bool open = false;
+    std::uint32_t segment = 0;
+    for (const Sample& s : t.samples) {
+        if (!s.pen_down) {
+            open = false;
+            continue;
+        }
+        if (!open || s.segment != segment) out.emplace_back();
+        open = true;
+        segment = s.segment;
+        out.back().push_back(s.position);
+    }
+    return out;
+}
+
+bool has_times(const Trace& trace) {
+    for (const TraceStroke& s : trace.strokes)
+        for (const TracePoint& p : s.points)
+            if (p.has_time()) return true;
+    return false;
+}
+
+Vec2 parse_position(const std::string& text) {
+    const auto comma = text.find(',');
+    try {
+        if (comma != std::string::npos) {
+            std::size_t ux = 0, uy = 0;
+            const std::string xs = text.substr(0, comma), ys = text.substr(comma + 1);
+            const double x = std::stod(xs, &ux), y = std::stod(ys, &uy);
+            if (ux == xs.size() && uy == ys.size() && std::isfinite(x) && std::isfinite(y)) return {x, y};
+        }
+    } catch (const std::exception&) {
+        // the message below
+    }
+    throw InputError("--position: expected X,Y in mm from the paper's top-left corner, got '" + text + "'");
+}
+
+/// How fast the bells of an exact-geometry path may go on this machine, in mm: 80 % of the slowest
+/// actuator's speed (a bell averages a third of its peak: about axicli's default pen-down speed on
+/// an AxiDraw), its acceleration and jerk (the time scale then fits whatever remains), and GRBL's
+/// junction deviation for the corners.
+PathTimingOptions machine_path_timing(const motion::MachineProfile& m, double speed) {
+    PathTimingOptions t;
+    const bool rotary = m.actuators[0].unit == "rad";
+    const double v = rotary ? m.travel.velocity : std::min(m.actuators[0].velocity, m.actuators[1].velocity);
+    const double a = rotary ? m.travel.acceleration : std::min(m.actuators[0].acceleration, m.actuators[1].acceleration);
+    t.peak_speed = speed > 0.0 ? speed : 0.8 * v;
+    t.acceleration = a;
+    t.jerk = rotary ? 0.0 : std::min(m.actuators[0].jerk, m.actuators[1].jerk);
+    t.junction_deviation = m.gcode.junction_deviation;
+    return t;
+}
+
+}  // namespace
 
 Trajectory load_timed_input(const std::string& path, double rate_hz) {
     // A trajectory CSV (as `ductus sample` writes it) is recognised by its header and used as-is;
@@ -18,27 +94,153 @@ Trajectory load_timed_input(const std::string& path, double rate_hz) {
     return sample_plan(load_plan_input(path), rate_hz);
 }
 
-motion::CompileOptions LayoutFlags::options() const {
+motion::CompileOptions LayoutFlags::options(const std::optional<PageSize>& document) const {
     motion::CompileOptions o;
-    o.layout.fit = motion::parse_fit(fit);
-    o.layout.margin_mm = margin;
-    o.layout.scale = scale;
-    o.layout.rotation_deg = rotate;
-    o.layout.reorder = order;
+    motion::LayoutOptions& l = o.layout;
+    l.document = document;
+    l.fit = fit == "auto" ? (document ? motion::Fit::none : motion::Fit::page) : motion::parse_fit(fit);
+    l.margin_mm = margin;
+    if (scale < 0.0 || !std::isfinite(scale)) throw InputError("--scale must be positive");
+    if (scale > 0.0 && l.fit != motion::Fit::page) throw InputError("--scale needs --fit page (as drawn is 1 mm per mm)");
+    l.scale = scale;
+    l.rotation_deg = rotate;
+    l.reorder = order;
+    if (!page.empty()) l.paper = motion::parse_paper(page);
+    if (landscape && portrait) throw InputError("--landscape and --portrait exclude each other");
+    l.orientation = landscape ? motion::Orientation::landscape : portrait ? motion::Orientation::portrait : motion::Orientation::as_given;
+    if (!align.empty()) l.align = motion::parse_alignment(align);
+    if (!position.empty()) l.position = parse_position(position);
+    if (l.align && l.position) throw InputError("--align and --position exclude each other");
+    l.auto_rotate = !no_rotate;
     o.clip = clip;
     return o;
 }
 
 void add_layout_flags(CLI::App* cmd, LayoutFlags& f) {
-    cmd->add_option("--fit", f.fit, "page: scale and centre on the work area; none: keep the input's own mm coordinates")
+    cmd->add_option("--fit", f.fit,
+                    "none: as drawn (the drawing's own size and place on its page); page: scaled to fit the paper inside the "
+                    "margins; auto: as drawn for drawings with a physical page (SVG), page for the rest (GML, plans, text)")
         ->capture_default_str()
-        ->check(CLI::IsMember({"none", "page"}));
-    cmd->add_option("--margin", f.margin, "Margin inside the work area with --fit page, mm")->capture_default_str()->check(CLI::NonNegativeNumber);
-    cmd->add_option("--scale", f.scale, "With --fit page: this scale (mm per input unit) instead of the largest that fits")
+        ->check(CLI::IsMember({"auto", "none", "as-drawn", "page"}));
+    cmd->add_option("--page", f.page,
+                    "Paper: a0…a6, b4…b6, letter, legal, tabloid, ledger or WxH[mm|cm|in] (default: the drawing's own page, else "
+                    "the work area); its top-left corner lies at the machine's page origin");
+    cmd->add_flag("--landscape", f.landscape, "Turn the paper so it is wider than tall");
+    cmd->add_flag("--portrait", f.portrait, "Turn the paper so it is taller than wide");
+    cmd->add_option("--align", f.align, "Move the drawing (never scaled) inside the margins: centre, top-left, bottom-right, …");
+    cmd->add_option("--position", f.position, "Put the drawing's top-left corner at X,Y mm from the paper's top-left");
+    cmd->add_option("--margin", f.margin, "Margin inside the paper with --fit page and --align, mm")
+        ->capture_default_str()
         ->check(CLI::NonNegativeNumber);
+    cmd->add_option("--scale", f.scale, "With --fit page: this scale (mm per input unit) instead of the largest that fits");
     cmd->add_option("--rotate", f.rotate, "Rotate the drawing counter-clockwise by this many degrees first");
+    cmd->add_flag("--no-auto-rotate", f.no_rotate, "Refuse a page that fits the machine only turned 90° instead of turning it");
     cmd->add_flag("--order", f.order, "Reorder gestures (nearest first) to shorten pen-up travel; each keeps its direction");
     cmd->add_flag("--clip", f.clip, "Drop what lies outside the work area instead of refusing the drawing");
+}
+
+void add_geometry_flags(CLI::App* cmd, GeometryFlags& f) {
+    cmd->add_option("--geometry", f.geometry,
+                    "exact: the input's own path, only the timing ΣΛ (speed bells between corners); sigma: the drawing "
+                    "reconstructed as ΣΛ strokes; auto: exact for drawings without timing (SVG, CSV without times), sigma "
+                    "for traces and plans (GML, 000000book, tablets)")
+        ->capture_default_str()
+        ->check(CLI::IsMember({"auto", "exact", "sigma"}));
+    cmd->add_option("--tolerance", f.tolerance, "Largest distance of the plotted path from the input, mm at plotted size")
+        ->capture_default_str()
+        ->check(CLI::PositiveNumber);
+    cmd->add_option("--speed", f.speed, "Exact geometry: peak pen-down speed of the speed bells, mm/s (default: 80 % of the machine's limit)")
+        ->check(CLI::PositiveNumber);
+    cmd->add_flag("--strict", f.strict, "Treat warnings (content not drawn, tolerance missed) as errors: exit 2, no output");
+}
+
+PreparedInput prepare_input(const std::string& path, const motion::MachineProfile& m, const LayoutFlags& layout,
+                            const GeometryFlags& geometry, double rate_hz) {
+    PreparedInput in;
+    const std::string text = read_input(path);
+    const std::string source = path == "-" ? "<stdin>" : path;
+    if (path != "-" && extension_of(path) == "csv" && text.rfind("t,x,y,pen", 0) == 0) {
+        in.trajectory = trajectory_from_csv(text, path);
+        in.reference = trajectory_polylines(in.trajectory);
+        in.geometry = "timed";
+        in.options = layout.options();
+        return in;
+    }
+    const DrawingFormat format = detect_drawing_format(path == "-" ? std::string_view{} : std::string_view{path}, text);
+    if (format == DrawingFormat::PlanJson) {
+        if (geometry.geometry == "exact") throw InputError(source + ": --geometry exact needs a drawing; a plan is ΣΛ strokes already");
+        const Plan plan = parse_plan(text, source);
+        in.trajectory = sample_plan(plan, rate_hz);
+        // The plan's own path is its continuous ΣΛ curve: sampled ten times finer as the reference.
+        in.reference = trajectory_polylines(sample_plan(plan, std::max(10.0 * rate_hz, 10000.0)));
+        in.geometry = "sigma";
+        in.options = layout.options();
+        return in;
+    }
+    DrawingReadOptions ro;
+    ro.svg_tolerance_mm = std::min(ro.svg_tolerance_mm, 0.25 * geometry.tolerance);
+    const Trace trace = read_drawing(text, source, format, ro);
+    for (const DrawingWarning& w : trace.warnings) in.warnings.push_back(source + ": " + w.message);
+    in.options = layout.options(trace.page);
+    in.reference = trace_polylines(trace);
+    const bool exact = geometry.geometry == "exact" || (geometry.geometry == "auto" && !has_times(trace) &&
+                                                         format != DrawingFormat::Gml && format != DrawingFormat::Json000000book);
+    in.geometry = exact ? "exact" : "sigma";
+    in.options.layout.slack_mm = geometry.tolerance;
+    if (exact) {
+        // The bells are sized in plotted millimetres: find the placement's scale first.
+        std::vector<Vec2> points;
+        for (const auto& l : in.reference) points.insert(points.end(), l.begin(), l.end());
+        const auto bounds = motion::rotated_bounds(points, in.options.layout.rotation_deg);
+        double scale = 1.0;
+        if (bounds) scale = motion::place_drawing(*bounds, m, in.options.layout, geometry.tolerance, true).scale;
+        PathTimingOptions t = machine_path_timing(m, geometry.speed);
+        t.peak_speed /= scale;
+        t.acceleration /= scale;
+        t.jerk /= scale;
+        t.junction_deviation /= scale;
+        t.rate_hz = rate_hz;
+        in.trajectory = time_path(trace, t);
+        in.options.derivative_window_s = 0.01;
+    } else {
+        if (geometry.speed > 0.0) throw InputError("--speed applies to --geometry exact (ΣΛ strokes keep their own timing)");
+        in.trajectory = sample_plan(reconstruct(trace).plan, rate_hz);
+    }
+    return in;
+}
+
+CompiledInput compile_input(const std::string& path, const motion::MachineProfile& m, motion::OutputFormat format,
+                            const LayoutFlags& layout, const GeometryFlags& geometry, double rate_hz, bool quiet) {
+    PreparedInput in = prepare_input(path, m, layout, geometry, rate_hz);
+    CompiledInput out;
+    out.program = motion::compile(in.trajectory, m, format, in.options, &out.report);
+    motion::ProgramReport& r = out.report;
+    r.geometry = in.geometry;
+    r.tolerance_mm = geometry.tolerance;
+    r.warnings.insert(r.warnings.begin(), in.warnings.begin(), in.warnings.end());
+    if (!in.reference.empty()) {
+        const motion::Affine2& t = r.placement.to_machine;
+        for (auto& line : in.reference)
+            for (Vec2& p : line) p = t.apply(p);
+        const auto drawn = motion::program_polylines(out.program, m);
+        if (const auto d = motion::path_deviation(in.reference, drawn, 0.5 * geometry.tolerance)) {
+            r.input_deviation_mm = d->max_mm;
+            r.input_deviation_p99_mm = d->p99_mm;
+            if (d->max_mm > geometry.tolerance && !r.clipped_samples) {
+                char line[240];
+                std::snprintf(line, sizeof line,
+                              "the plot strays up to %.3f mm from the input (p99 %.3f mm), beyond --tolerance %.3f mm%s",
+                              d->max_mm, d->p99_mm, geometry.tolerance,
+                              in.geometry == "sigma" ? "; --geometry exact keeps the input's own path" : "");
+                r.warnings.emplace_back(line);
+            }
+        }
+    }
+    if (!quiet)
+        for (const std::string& w : r.warnings) std::cerr << "warning: " << w << "\n";
+    if (geometry.strict && !r.warnings.empty())
+        throw InputError("--strict: " + std::to_string(r.warnings.size()) + " warning(s), nothing written (first: " + r.warnings.front() + ")");
+    return out;
 }
 
 Preview program_preview(const motion::Program& program, const motion::MachineProfile& m, const motion::ProgramReport& r,
@@ -46,6 +248,8 @@ Preview program_preview(const motion::Program& program, const motion::MachinePro
     using motion::CommandKind;
     Preview pv;
     pv.title = title;
+    pv.y_down = m.page.y_down;
+    pv.speed_unit = "mm/s";
     pv.frame = Box{m.work_area.min, m.work_area.max};
     PathLayer travel{"pen-up travel", "#999999", {}, 0.8, true, 0.8};
     Trajectory drawn;
@@ -76,11 +280,17 @@ Preview program_preview(const motion::Program& program, const motion::MachinePro
     pv.paths.push_back(std::move(travel));
     pv.speed_coloured = std::move(drawn);
     pv.speed_plots.push_back(std::move(speed));
-    char line[200];
+    char line[240];
     std::snprintf(line, sizeof line, "%s on %s: %.2f s, k* = %.3f (%s), chord error %.4f mm, pen down %.0f mm, pen up %.0f mm",
                   r.format.c_str(), m.name.c_str(), r.duration_s, r.time_scale, r.binding_limit.c_str(), r.chord_error_mm,
                   r.pen_down_mm, r.pen_up_mm);
     pv.notes.emplace_back(line);
+    if (r.input_deviation_mm) {
+        std::snprintf(line, sizeof line, "geometry %s: within %.3f mm of the input (p99 %.3f mm); paper %s %.1f × %.1f mm%s",
+                      r.geometry.c_str(), *r.input_deviation_mm, r.input_deviation_p99_mm.value_or(0.0), r.paper.c_str(),
+                      r.paper_width_mm, r.paper_height_mm, r.paper_rotated ? " (turned)" : "");
+        pv.notes.emplace_back(line);
+    }
     return pv;
 }
 

@@ -1,11 +1,14 @@
 #pragma once
-// Shared by compile, sample --machine and the motion bench: timed input from any drawing format
-// or a trajectory CSV, and the layout options every motion command accepts.
+// Shared by compile, plot, sample --machine and the motion bench: timed input from any drawing
+// format or a trajectory CSV, the page and geometry options every motion command accepts, and the
+// fidelity of the result against the input drawing.
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
 #include "ductus/motion/compile.hpp"
+#include "ductus/motion/deviation.hpp"
 #include "ductus/motion/program.hpp"
 #include "ductus/planner/trajectory.hpp"
 #include "preview.hpp"
@@ -13,23 +16,61 @@
 namespace ductus::cli {
 
 /// A trajectory CSV (.csv whose header starts t,x,y,pen) as-is, or anything load_plan_input()
-/// accepts, sampled at rate_hz.
+/// accepts, sampled at rate_hz (no machine: ΣΛ reconstruction of drawings).
 Trajectory load_timed_input(const std::string& path, double rate_hz);
 
 struct LayoutFlags {
-    std::string fit = "page";
+    std::string fit = "auto";  ///< auto: as drawn for drawings with a physical page (SVG), else page
     double margin = 10.0;
     double scale = 0.0;
     double rotate = 0.0;
     bool order = false;
     bool clip = false;
-    [[nodiscard]] motion::CompileOptions options() const;
+    std::string page;          ///< paper: a4, letter, …, WxH
+    bool landscape = false;
+    bool portrait = false;
+    std::string align;
+    std::string position;      ///< "X,Y" mm on the paper
+    bool no_rotate = false;
+    /// The compile options for an input with (or without) a physical page of its own.
+    [[nodiscard]] motion::CompileOptions options(const std::optional<PageSize>& document = std::nullopt) const;
 };
-/// Adds --fit, --margin, --scale, --rotate, --order and --clip to a subcommand.
+/// Adds --fit, --page, --landscape/--portrait, --align, --position, --margin, --scale, --rotate,
+/// --no-auto-rotate, --order and --clip to a subcommand.
 void add_layout_flags(CLI::App* cmd, LayoutFlags& flags);
 
-/// The executed picture of a program: pen-down paths coloured by commanded speed, pen-up travel
-/// dashed, the work area, and the commanded speed over time.
+struct GeometryFlags {
+    std::string geometry = "auto";  ///< exact | sigma | auto (exact for drawings without timing)
+    double tolerance = 0.1;         ///< mm at plotted size
+    double speed = 0.0;             ///< exact geometry: peak pen-down speed, mm/s (0 = from the machine)
+    bool strict = false;            ///< warnings are errors (exit 2)
+};
+/// Adds --geometry, --tolerance, --speed and --strict.
+void add_geometry_flags(CLI::App* cmd, GeometryFlags& flags);
+
+/// An input made ready for a machine: its trajectory in drawing units, the options that place it,
+/// and the drawing it must stay faithful to.
+struct PreparedInput {
+    Trajectory trajectory;
+    motion::CompileOptions options;
+    std::vector<motion::Polyline> reference;  ///< the input's own path, drawing units
+    std::string geometry;                     ///< exact | sigma | timed (a trajectory CSV)
+    std::vector<std::string> warnings;        ///< from the reader
+};
+PreparedInput prepare_input(const std::string& path, const motion::MachineProfile& m, const LayoutFlags& layout,
+                            const GeometryFlags& geometry, double rate_hz);
+
+/// prepare_input → motion::compile → fidelity against the input, with warnings collected in the
+/// report (and printed to stderr unless `quiet`); --strict turns any warning into an InputError.
+struct CompiledInput {
+    motion::Program program;
+    motion::ProgramReport report;
+};
+CompiledInput compile_input(const std::string& path, const motion::MachineProfile& m, motion::OutputFormat format,
+                            const LayoutFlags& layout, const GeometryFlags& geometry, double rate_hz, bool quiet = false);
+
+/// The executed picture of a program as the user sees the page from the front: pen-down paths
+/// coloured by commanded speed, pen-up travel dashed, the work area, and the commanded speed over time.
 Preview program_preview(const motion::Program& program, const motion::MachineProfile& m, const motion::ProgramReport& r,
                         const std::string& title);
 

@@ -106,7 +106,32 @@ Preview plan_preview(const Plan& plan, const Trajectory& trajectory, std::string
     return p;
 }
 
-std::string render_svg(const Preview& preview) {
+namespace {
+
+/// The same picture with y negated: machines whose y runs down the page are drawn as seen from the front.
+Preview mirrored_y(const Preview& in) {
+    Preview p = in;
+    p.y_down = false;
+    auto flip = [](Vec2 v) { return Vec2{v.x, -v.y}; };
+    for (auto& layer : p.paths)
+        for (auto& line : layer.polylines)
+            for (Vec2& q : line) q = flip(q);
+    if (p.speed_coloured)
+        for (Sample& s : p.speed_coloured->samples) {
+            s.position = flip(s.position);
+            s.velocity = flip(s.velocity);
+        }
+    for (auto& layer : p.points)
+        for (Vec2& q : layer.points) q = flip(q);
+    if (p.frame) p.frame = Box{flip(Vec2{p.frame->min.x, p.frame->max.y}), flip(Vec2{p.frame->max.x, p.frame->min.y})};
+    return p;
+}
+
+}  // namespace
+
+std::string render_svg(const Preview& input) {
+    if (input.y_down) return render_svg(mirrored_y(input));
+    const Preview& preview = input;
     constexpr double width = 900.0;
     constexpr double margin = 20.0;
     const double header = 30.0 + 16.0 * static_cast<double>(preview.notes.size());
@@ -227,7 +252,7 @@ std::string render_svg(const Preview& preview) {
         svg += "<text x=\"" + fmt(left - 4) + "\" y=\"" + fmt(top + 10) + "\" text-anchor=\"end\">" + fmt(vmax) + "</text>\n";
         svg += "<text x=\"" + fmt(left - 4) + "\" y=\"" + fmt(bottom) + "\" text-anchor=\"end\">0</text>\n";
         svg += "<text x=\"" + fmt(0.5 * (left + right)) + "\" y=\"" + fmt(bottom + 30) +
-               "\" text-anchor=\"middle\">time (s) — speed (units/s)</text>\n";
+               "\" text-anchor=\"middle\">time (s) — speed (" + escape(preview.speed_unit) + ")</text>\n";
         double legend_y = top + 14;
         for (const auto& s : preview.speed_plots) {
             std::string d;

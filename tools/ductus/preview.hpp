@@ -48,6 +48,8 @@ struct Preview {
     std::vector<SpeedSeries> speed_plots;  ///< speed vs time panel below the drawing
     std::optional<Box> frame;              ///< e.g. the machine's work area, drawn and included in the view
     std::vector<std::string> notes;        ///< lines of text under the title
+    bool y_down = false;                   ///< coordinates have y down the page (drawn as they are, not flipped)
+    std::string speed_unit = "units/s";    ///< of the speed panel's axis
 };
 
 std::string render_svg(const Preview& preview);

@@ -6,23 +6,17 @@
 #include <vector>
 
 #include "ductus/motion/machine.hpp"
+#include "ductus/motion/page.hpp"
 #include "ductus/motion/program.hpp"
 #include "ductus/motion/time_scaling.hpp"
 #include "ductus/planner/trajectory.hpp"
 
 namespace ductus::motion {
 
-enum class Fit {
-    none,  ///< keep the input's own mm coordinates (only rotation about the origin applies)
-    page,  ///< scale (or use `scale`), rotate and centre inside the work area minus the margins
-};
-
-struct LayoutOptions {
-    Fit fit = Fit::page;
-    double margin_mm = 10.0;
-    double scale = 0.0;         ///< fit page: 0 = as large as fits, else this factor (mm per input unit)
-    double rotation_deg = 0.0;  ///< counter-clockwise, applied before fitting
-    bool reorder = false;       ///< greedy nearest-neighbour order of gestures (each keeps its direction)
+/// Page placement (page.hpp) plus what layout does to the gestures themselves.
+struct LayoutOptions : PageOptions {
+    bool reorder = false;  ///< greedy nearest-neighbour order of gestures (each keeps its direction)
+    double slack_mm = 0.0; ///< samples at most this far outside the work area are moved onto its edge
 };
 
 enum class OutputFormat { gcode, ebb, setpoints };
@@ -30,6 +24,9 @@ enum class OutputFormat { gcode, ebb, setpoints };
 struct CompileOptions {
     LayoutOptions layout;
     bool clip = false;  ///< drop samples outside the envelope instead of refusing the drawing
+    /// > 0: actuator derivatives for the time scale over this window (compute_time_scaling), for
+    /// exact-geometry paths whose vertices are corners in no time.
+    double derivative_window_s = 0.0;
 };
 
 /// One pen-down run in machine mm on its own clock (samples[0].t = 0), after layout.
@@ -42,10 +39,19 @@ struct PlacedGesture {
 /// every sample's position and velocity in machine mm, times relative to each gesture's start.
 std::vector<PlacedGesture> layout(const Trajectory& input, const MachineProfile& m, const LayoutOptions& o);
 
+struct LayoutResult {
+    std::vector<PlacedGesture> gestures;
+    Placement placement;
+};
+/// layout() with the placement it used; `clip` lets a drawing that does not fit through (the
+/// envelope guard then drops what lies outside) instead of refusing it.
+LayoutResult layout_placed(const Trajectory& input, const MachineProfile& m, const LayoutOptions& o, bool clip = false);
+
 /// The envelope guard: throws InputError naming gesture, time and position of the first sample
-/// outside the work area or out of reach. With `clip`, removes such samples instead (splitting
-/// gestures) and returns how many were dropped.
-std::size_t guard_envelope(std::vector<PlacedGesture>& gestures, const MachineProfile& m, bool clip);
+/// outside the work area or out of reach. Samples within `slack_mm` outside the work area are moved
+/// onto its edge. With `clip`, removes samples outside instead (splitting gestures) and returns how
+/// many were dropped.
+std::size_t guard_envelope(std::vector<PlacedGesture>& gestures, const MachineProfile& m, bool clip, double slack_mm = 0.0);
 
 /// Greedy nearest-neighbour order starting from the machine's home.
 void order_gestures(std::vector<PlacedGesture>& gestures, Vec2 home);
@@ -74,7 +80,7 @@ MachineTimeline plan_timeline(const Trajectory& input, const MachineProfile& m, 
                               double rate_hz);
 
 OutputFormat parse_format(std::string_view s);   ///< InputError for anything but gcode|ebb|setpoints
-Fit parse_fit(std::string_view s);               ///< InputError for anything but none|page
+Fit parse_fit(std::string_view s);               ///< InputError for anything but none|page (also "as-drawn" = none)
 /// The format the machine's dialect speaks (grbl/marlin → gcode, ebb → ebb, setpoints → setpoints).
 OutputFormat native_format(const MachineProfile& m);
 

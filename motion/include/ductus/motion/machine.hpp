@@ -37,7 +37,8 @@ struct Kinematics {
     friend bool operator==(const Kinematics&, const Kinematics&) = default;
 };
 
-/// Axis-aligned rectangle of allowed pen positions in machine millimetres (y grows upward).
+/// Axis-aligned rectangle of allowed pen positions in machine millimetres (which way y runs on the
+/// page: PageFrame).
 struct WorkArea {
     Vec2 min{0.0, 0.0};
     Vec2 max{0.0, 0.0};
@@ -76,6 +77,8 @@ struct PenMechanism {
     double lift_s = 0.15;     ///< settle time after lifting (s)
     double lower_s = 0.15;    ///< settle time after lowering (s)
     double servo_rate = 0.0;  ///< EBB: SC,11/SC,12 servo rate (0 = firmware default)
+    // EBB pens may be given in axicli's percent scale ("up_percent", "down_percent" in the profile):
+    // servo position = 9855 + percent × (27831 − 9855) / 100, in 83.3 ns units.
     friend bool operator==(const PenMechanism&, const PenMechanism&) = default;
 };
 
@@ -113,6 +116,16 @@ struct TravelSettings {
     friend bool operator==(const TravelSettings&, const TravelSettings&) = default;
 };
 
+/// How the paper lies on the machine, from the machine's own documentation: machine +y runs down
+/// the page (toward the front) with the page's top-left corner at `origin` (AxiDraw/EBB), or up
+/// the page with its bottom-left (front-left) corner at `origin` (GRBL and Marlin plotters, whose
+/// +Y points away from the operator; polargraphs and arms in their kinematics' own frame).
+struct PageFrame {
+    bool y_down = false;
+    Vec2 origin{0.0, 0.0};  ///< machine mm of the page's top-left (y_down) or bottom-left corner
+    friend bool operator==(const PageFrame&, const PageFrame&) = default;
+};
+
 struct MachineProfile {
     std::string name;
     std::string description;
@@ -125,6 +138,7 @@ struct MachineProfile {
     EbbSettings ebb;
     SetpointSettings setpoints;
     TravelSettings travel;
+    PageFrame page;
     Vec2 home{0.0, 0.0};  ///< where the program starts and ends (machine mm)
     friend bool operator==(const MachineProfile&, const MachineProfile&) = default;
 };
@@ -138,6 +152,10 @@ MachineProfile machine_from_json(const nlohmann::json& j, std::string_view sourc
 nlohmann::json machine_to_json(const MachineProfile& m);
 /// Throws InputError naming the field for any inconsistent value.
 void validate(const MachineProfile& m, std::string_view source = "machine");
+
+/// AxiDraw pen heights: axicli's percent scale (0 … 100 %) ↔ EBB servo positions (9855 … 27831).
+double ebb_servo_from_percent(double percent);
+double ebb_servo_percent(double position);
 
 /// The presets compiled in, in listing order.
 std::vector<std::string> preset_names();

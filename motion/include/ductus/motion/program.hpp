@@ -3,12 +3,14 @@
 // duration. Time estimates are exact by construction: the emitters choose every command's timing.
 #include <array>
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json_fwd.hpp>
 
 #include "ductus/motion/machine.hpp"
+#include "ductus/motion/page.hpp"
 #include "ductus/planner/vec2.hpp"
 
 namespace ductus::motion {
@@ -84,6 +86,19 @@ struct ProgramReport {
     std::size_t clipped_samples = 0;   ///< samples dropped by --clip
     Vec2 bbox_min, bbox_max;           ///< placed drawing, machine mm
     std::vector<ActuatorPeak> peaks;
+    // The page (motion/page.hpp): the paper as laid on the machine and the drawing on it.
+    std::string paper;                 ///< name of the paper
+    double paper_width_mm = 0.0, paper_height_mm = 0.0;
+    bool paper_rotated = false;        ///< turned 90° to fit
+    Placement placement;               ///< the whole placement (drawing units → page → machine)
+    double placement_scale = 1.0;      ///< mm on paper per drawing unit
+    Vec2 page_bbox_min, page_bbox_max; ///< the drawing on the paper, page mm (origin top-left, y down)
+    // Fidelity against the input drawing at plotted size (measured by the caller, fidelity.hpp).
+    std::string geometry;                         ///< "exact" (the input's path, ΣΛ timing) or "sigma" (ΣΛ strokes)
+    std::optional<double> input_deviation_mm;     ///< max distance between plotted path and input, both ways
+    std::optional<double> input_deviation_p99_mm;
+    double tolerance_mm = 0.0;
+    std::vector<std::string> warnings;            ///< what the user should know: content not drawn, tolerance missed, …
 };
 
 nlohmann::json report_to_json(const ProgramReport& r);

@@ -27,8 +27,11 @@ struct TimeScaling {
 /// the samples' own, possibly non-uniform, times). Samples must be reachable.
 std::array<ActuatorDerivativePeaks, 2> actuator_peaks(const Kinematics& k, std::span<const Sample> samples);
 
-/// k* over several runs (each run is differentiated on its own; runs do not connect).
-TimeScaling compute_time_scaling(const MachineProfile& m, std::span<const std::span<const Sample>> runs);
+/// k* over several runs (each run is differentiated on its own; runs do not connect). With
+/// window_s > 0 the derivatives are taken on the run resampled every window_s seconds: a polyline's
+/// vertex is a change of direction in no time, which machines round over their own time constant
+/// (GRBL's junction deviation, the EBB's millisecond moves), not an infinite acceleration.
+TimeScaling compute_time_scaling(const MachineProfile& m, std::span<const std::span<const Sample>> runs, double window_s = 0.0);
 
 /// Stretches a run's time axis by k about its first sample; velocities ÷ k.
 void apply_time_scale(std::span<Sample> samples, double k);

@@ -1,0 +1,58 @@
+#pragma once
+// Exact geometry, ΣΛ timing: a drawing without timing of its own (SVG, Hershey text, CSV without
+// times) keeps its path point for point, and only the speed along it is made human. The path is
+// cut at its corners (vertices where a firmware's junction model would nearly stop the pen); the
+// pen comes to rest at each corner and moves between corners with one lognormal speed bell (the
+// ΣΛ stroke profile, DESIGN §3, with the paper's Ac = 0.1), so corners stay sharp and curves flow.
+#include <cstddef>
+
+#include "ductus/planner/trace.hpp"
+#include "ductus/planner/trajectory.hpp"
+
+namespace ductus {
+
+struct PathTimingOptions {
+    double peak_speed = 80.0;         ///< units/s: the fastest any bell may reach
+    double acceleration = 1000.0;     ///< units/s²: bound on the bells' acceleration; the junction model's
+    double jerk = 0.0;                ///< units/s³: bound on the bells' jerk (0 = none)
+    double junction_deviation = 0.01; ///< units: GRBL's junction model, v² = a·δ·sin(φ/2)/(1 − sin(φ/2))
+    double corner_speed_ratio = 0.3;  ///< vertices whose junction speed is below this × peak speed are corners
+    double asymmetry = 0.1;           ///< the bell's Ac (σ = √(−ln(1 − Ac))): 0.1 as in the paper
+    double rate_hz = 1000.0;          ///< samples per second (every vertex is a sample as well)
+    double min_bell_s = 0.01;         ///< shortest bell
+    double pen_up_gap_s = 0.1;        ///< time between strokes on the trajectory's clock
+};
+
+/// What time_path did, for reports.
+struct PathTimingStats {
+    std::size_t strokes = 0;
+    std::size_t bells = 0;    ///< corner-to-corner pieces
+    std::size_t corners = 0;  ///< interior vertices where the pen comes to rest
+    double drawing_s = 0.0;   ///< total pen-down time
+};
+
+/// Every stroke of the trace becomes one pen-down segment of samples on the path itself: every
+/// vertex of the input at its own time, and samples at rate_hz between. Velocities are the bells'
+/// speeds along the path. InputError for options that are not positive and finite.
+Trajectory time_path(const Trace& trace, const PathTimingOptions& options, PathTimingStats* stats = nullptr);
+
+/// The normalised bell on [0, 1]: the lognormal of the given Ac over its ±3σ window, minus the
+/// straight line through its end values (so it starts and ends at rest), scaled to unit area.
+/// b(u) and its integral B(u); shape constants for sizing.
+class SpeedBell {
+public:
+    explicit SpeedBell(double asymmetry);
+    [[nodiscard]] double speed(double u) const;     ///< b(u)
+    [[nodiscard]] double progress(double u) const;  ///< B(u) = ∫₀ᵘ b
+    [[nodiscard]] double time_at(double progress) const;  ///< B⁻¹
+    [[nodiscard]] double peak_speed() const { return peak_; }
+    [[nodiscard]] double peak_acceleration() const { return peak_accel_; }
+    [[nodiscard]] double peak_jerk() const { return peak_jerk_; }
+
+private:
+    static constexpr std::size_t kTable = 4096;
+    std::vector<double> b_, cum_;
+    double peak_ = 0.0, peak_accel_ = 0.0, peak_jerk_ = 0.0;
+};
+
+}  // namespace ductus

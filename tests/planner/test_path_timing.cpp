@@ -1,0 +1,118 @@
+// Exact geometry with ΣΛ timing: the path is kept point for point, the speed follows bells that rest at corners.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <random>
+
+#include "ductus/planner/errors.hpp"
+#include "ductus/planner/path_timing.hpp"
+
+using namespace ductus;
+
+namespace {
+
+double distance_to_polyline(Vec2 p, const std::vector<Vec2>& l) {
+    double best = 1e300;
+    for (std::size_t i = 1; i < l.size(); ++i) {
+        const Vec2 d = l[i] - l[i - 1];
+        const double f = std::clamp(dot(p - l[i - 1], d) / dot(d, d), 0.0, 1.0);
+        best = std::min(best, distance(p, l[i - 1] + f * d));
+    }
+    return best;
+}
+
+Trace polyline_trace(std::vector<std::vector<Vec2>> lines) {
+    Trace t;
+    for (auto& l : lines) {
+        TraceStroke s;
+        for (Vec2 p : l) s.points.push_back({p});
+        t.strokes.push_back(std::move(s));
+    }
+    return t;
+}
+
+}  // namespace
+
+TEST_CASE("the speed bell rests at both ends and has unit area", "[path_timing]") {
+    const SpeedBell b(0.1);
+    CHECK(b.speed(0.0) == 0.0);
+    CHECK(b.speed(1.0) == 0.0);
+    CHECK(b.progress(1.0) == 1.0);
+    double area = 0.0;
+    const int n = 20000;
+    for (int i = 0; i < n; ++i) area += b.speed((i + 0.5) / n) / n;
+    CHECK(area == Approx(1.0).margin(1e-4));
+    for (double u : {0.05, 0.2, 0.5, 0.8, 0.97}) CHECK(b.time_at(b.progress(u)) == Approx(u).margin(1e-6));
+    // A lognormal leans forward: the peak comes before the middle.
+    double peak_u = 0.0, peak = 0.0;
+    for (int i = 0; i < 1000; ++i)
+        if (b.speed(i / 1000.0) > peak) {
+            peak = b.speed(i / 1000.0);
+            peak_u = i / 1000.0;
+        }
+    CHECK(peak_u < 0.5);
+    CHECK(peak == Approx(b.peak_speed()).epsilon(1e-3));
+}
+
+TEST_CASE("time_path keeps every vertex and stays on the path", "[path_timing]") {
+    std::mt19937 rng(7);
+    std::uniform_real_distribution<double> coord(0.0, 100.0);
+    for (int trial = 0; trial < 20; ++trial) {
+        std::vector<std::vector<Vec2>> lines(3);
+        for (auto& l : lines)
+            for (int i = 0; i < 2 + trial % 9; ++i) l.push_back({coord(rng), coord(rng)});
+        PathTimingOptions o;
+        o.peak_speed = 60.0;
+        o.acceleration = 800.0;
+        PathTimingStats st;
+        const Trajectory t = time_path(polyline_trace(lines), o, &st);
+        CHECK(st.strokes == 3);
+        REQUIRE(!t.samples.empty());
+        for (std::size_t i = 1; i < t.samples.size(); ++i) CHECK(t.samples[i].t > t.samples[i - 1].t);
+        for (const Sample& s : t.samples) {
+            REQUIRE(s.segment < 3);
+            CHECK(distance_to_polyline(s.position, lines[s.segment]) < 1e-9);
+            CHECK(norm(s.velocity) <= o.peak_speed * 1.001);
+        }
+        // Every input vertex is a sample, in order.
+        for (std::uint32_t g = 0; g < 3; ++g) {
+            std::size_t next = 0;
+            for (const Sample& s : t.samples)
+                if (s.segment == g && next < lines[g].size() && s.position == lines[g][next]) ++next;
+            CHECK(next == lines[g].size());
+        }
+    }
+}
+
+TEST_CASE("corners come to rest, gentle turns flow", "[path_timing]") {
+    // A square (four right-angle corners) and a 64-gon circle of radius 30 (5.6° turns).
+    std::vector<Vec2> square{{0, 0}, {40, 0}, {40, 40}, {0, 40}, {0, 0}};
+    std::vector<Vec2> circle;
+    for (int i = 0; i <= 64; ++i) circle.push_back({100 + 30 * std::cos(i * 2 * M_PI / 64), 30 * std::sin(i * 2 * M_PI / 64)});
+    PathTimingOptions o;
+    o.peak_speed = 80.0;
+    o.acceleration = 750.0;
+    PathTimingStats st;
+    const Trajectory t = time_path(polyline_trace({square, circle}), o, &st);
+    CHECK(st.corners == 3);  // the square's interior corners; the circle has none
+    CHECK(st.bells == 5);
+    for (const Sample& s : t.samples) {
+        if (s.segment == 0)
+            for (const Vec2 c : square)
+                if (s.position == c) CHECK(norm(s.velocity) < 1e-6);
+    }
+    // The circle runs in one bell: its speed at the half-way vertex is high.
+    double mid_speed = 0.0;
+    for (const Sample& s : t.samples)
+        if (s.segment == 1 && distance(s.position, circle[32]) < 1e-9) mid_speed = norm(s.velocity);
+    CHECK(mid_speed > 0.3 * o.peak_speed);
+}
+
+TEST_CASE("time_path refuses nonsense options and draws dots", "[path_timing]") {
+    PathTimingOptions o;
+    o.peak_speed = 0.0;
+    CHECK_THROWS_AS(time_path(polyline_trace({{{0, 0}, {1, 1}}}), o), InputError);
+    const Trajectory dot = time_path(polyline_trace({{{5, 5}}}), PathTimingOptions{});
+    REQUIRE(dot.samples.size() == 1);
+    CHECK(dot.samples[0].position == Vec2{5, 5});
+}

@@ -1,0 +1,205 @@
+// End-to-end: real plotter SVGs compiled with no layout options land exactly where they are drawn,
+// the right way up, decoded by each machine's own conventions (tests/support/plot_decode.hpp), not
+// by ductus' simulators.
+#include <catch2/catch.hpp>
+
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "support/plot_decode.hpp"
+#include "support/run_command.hpp"
+
+using namespace ductus;
+using namespace ductus::test;
+using namespace ductus::testing;
+using Catch::Matchers::Contains;
+
+namespace {
+
+const std::string kSvg = std::string(DUCTUS_SHARED_DATA_DIR) + "/svg/";
+
+/// An asymmetric glyph, an "F", on a 50 × 50 mm page: stem x = 10 from y 10 (top) to 40, top bar
+/// to x = 30 at y = 10, middle bar to x = 25 at y = 25 (SVG page coordinates, y down).
+const char* kF = R"(<svg xmlns="http://www.w3.org/2000/svg" width="50mm" height="50mm" viewBox="0 0 50 50">
+<path d="M 10 40 L 10 10 L 30 10" fill="none" stroke="black"/>
+<path d="M 10 25 L 25 25" fill="none" stroke="black"/>
+</svg>
+)";
+
+void check_within(const Polylines& plotted, const Polylines& drawn, double tol, const std::string& what) {
+    INFO(what);
+    REQUIRE(!plotted.empty());
+    const double out = directed_distance(plotted, drawn);
+    const double missed = directed_distance(drawn, plotted);
+    CHECK(out <= tol);
+    CHECK(missed <= tol);
+}
+
+nlohmann::json compile_json(const std::string& args) {
+    const auto r = run_ductus("compile " + args + " --json");
+    INFO(r.err);
+    REQUIRE(r.exit_code == 0);
+    return nlohmann::json::parse(r.out);
+}
+
+}  // namespace
+
+TEST_CASE("an SVG compiled for the AxiDraw is plotted as drawn: page top-left at home, y down", "[cli][page][acceptance]") {
+    TempDir dir;
+    for (const char* name : {"axidraw-trivial.svg", "axidraw-hatch_fill_tests.svg", "axidraw-page_size_demo.svg",
+                             "vpype-fixed_size_200_600.svg", "vpype-multilayer.svg"}) {
+        const std::string in = kSvg + name;
+        const std::string out = dir.file("out.ebb");
+        const auto rep = compile_json(in + " --machine axidraw -o " + out);
+        check_within(decode_ebb(slurp(out)), svg_page_geometry(in), 0.1, name);
+        CHECK(rep["input_deviation_mm"].get<double>() <= 0.1);
+        CHECK(rep["input_deviation_p99_mm"].get<double>() <= rep["input_deviation_mm"].get<double>());
+        CHECK(rep["geometry"] == "exact");
+        CHECK(rep["warnings"].is_array());
+    }
+}
+
+TEST_CASE("an SVG compiled for a GRBL plotter has Y = page height − y", "[cli][page][acceptance]") {
+    TempDir dir;
+    // (vpype-multilayer.svg draws below its page's bottom edge: on a GRBL plotter, whose origin is
+    // that edge, it is refused as drawn.)
+    for (const char* name : {"axidraw-trivial.svg", "vpype-cmyk_file1.svg", "axidraw-hatch_fill_tests.svg"}) {
+        const std::string in = kSvg + name;
+        const std::string out = dir.file("out.gcode");
+        compile_json(in + " --machine grbl-servo -o " + out);
+        Polylines expected = svg_page_geometry(in);
+        const auto page = nlohmann::json::parse(run_ductus("compile " + in + " --machine grbl-servo -o " + out + " --json").out)["page"];
+        const double h = page["height_mm"].get<double>();
+        for (auto& l : expected)
+            for (Vec2& p : l) p.y = h - p.y;
+        check_within(decode_gcode_servo(slurp(out), 1000.0), expected, 0.1, name);
+    }
+}
+
+TEST_CASE("the F lands the right way up on every machine kind", "[cli][page]") {
+    TempDir dir;
+    const std::string f = dir.file("f.svg");
+    std::ofstream(f) << kF;
+    SECTION("AxiDraw: page coordinates as in an SVG viewer") {
+        compile_json(f + " --machine axidraw -o " + dir.file("f.ebb"));
+        const Polylines p = decode_ebb(slurp(dir.file("f.ebb")));
+        REQUIRE(p.size() == 2);
+        CHECK(distance(p[0].front(), {10, 40}) < 0.02);
+        CHECK(distance(p[0].back(), {30, 10}) < 0.02);
+        CHECK(distance(p[1].front(), {10, 25}) < 0.02);
+        CHECK(distance(p[1].back(), {25, 25}) < 0.02);
+    }
+    SECTION("GRBL: origin at the page's front-left corner, +Y away from the operator") {
+        compile_json(f + " --machine grbl-servo -o " + dir.file("f.gcode"));
+        const Polylines p = decode_gcode_servo(slurp(dir.file("f.gcode")), 1000.0);
+        REQUIRE(p.size() == 2);
+        CHECK(distance(p[0].front(), {10, 10}) < 0.01);  // the stem's foot is near the front
+        CHECK(distance(p[0].back(), {30, 40}) < 0.01);   // the top bar is away from the operator
+        CHECK(distance(p[1].back(), {25, 25}) < 0.01);
+    }
+    SECTION("polargraph, fitted to its work area: the top bar is higher than the middle bar") {
+        compile_json(f + " --machine marlin-polargraph --fit page -o " + dir.file("f.gcode"));
+        const std::string g = slurp(dir.file("f.gcode"));
+        // Marlin's polargraph takes Cartesian X/Y, y up the wall; the pen is a Z axis.
+        Polylines p;
+        Vec2 at{};
+        bool down = false;
+        std::istringstream in(g);
+        std::string line;
+        while (std::getline(in, line)) {
+            const bool z = line.find(" Z") != std::string::npos;
+            if (z) {
+                down = std::atof(line.substr(line.find(" Z") + 2).c_str()) < 1.0;
+                if (down) p.push_back({at});
+                continue;
+            }
+            Vec2 to = at;
+            if (const auto x = line.find(" X"); x != std::string::npos) to.x = std::atof(line.c_str() + x + 2);
+            if (const auto y = line.find(" Y"); y != std::string::npos) to.y = std::atof(line.c_str() + y + 2);
+            if (to != at && down) p.back().push_back(to);
+            at = to;
+        }
+        REQUIRE(p.size() == 2);
+        const double top_y = p[0].back().y, mid_y = p[1].back().y;
+        CHECK(top_y > mid_y);                       // +y is up the wall
+        CHECK(p[0].back().x > p[0].front().x);      // the bar points right
+        CHECK(p[1].back().x < p[0].back().x);       // the middle bar is shorter
+    }
+}
+
+TEST_CASE("a drawing that does not fit is refused with its size and the options, never rescaled", "[cli][page]") {
+    TempDir dir;
+    // vpype's voronoi is 377.9 × 297 mm: larger than the AxiDraw's 300 × 218 both ways.
+    const auto r = run_ductus("compile " + kSvg + "vpype-voronoi.svg --machine axidraw -o " + dir.file("v.ebb"));
+    CHECK(r.exit_code == 2);
+    CHECK_THAT(r.err, Contains("does not fit") && Contains("377.9") && Contains("--fit page"));
+    CHECK(!std::filesystem::exists(dir.file("v.ebb")));
+    // It fits the A3 model as drawn.
+    const auto a3 = compile_json(kSvg + "vpype-voronoi.svg --machine axidraw-a3 -o " + dir.file("v3.ebb"));
+    CHECK(a3["page"]["scale"].get<double>() == 1.0);
+    // Scaled only when asked.
+    const auto fit = compile_json(kSvg + "vpype-voronoi.svg --machine axidraw --fit page -o " + dir.file("v.ebb"));
+    CHECK(fit["page"]["scale"].get<double>() < 1.0);
+}
+
+TEST_CASE("a portrait A4 page is turned to fit a landscape machine, and says so", "[cli][page]") {
+    TempDir dir;
+    const std::string in = kSvg + "vpype-two_layers_a4.svg";
+    const auto r = run_ductus("compile " + in + " --machine axidraw -o " + dir.file("a4.ebb") + " --json");
+    INFO(r.err);
+    REQUIRE(r.exit_code == 0);
+    const auto rep = nlohmann::json::parse(r.out);
+    CHECK(rep["page"]["rotated"] == true);
+    CHECK_THAT(r.err, Contains("turned 90°"));
+    // Turned clockwise seen from the front: page point (x, y) on the 210 × 297 sheet goes to (297 − y, x).
+    Polylines expected = svg_page_geometry(in);
+    for (auto& l : expected)
+        for (Vec2& p : l) p = {297.0 - p.y, p.x};
+    check_within(decode_ebb(slurp(dir.file("a4.ebb"))), expected, 0.1, "two_layers_a4 turned");
+    const auto refused = run_ductus("compile " + in + " --machine axidraw --no-auto-rotate -o " + dir.file("b.ebb"));
+    CHECK(refused.exit_code == 2);
+}
+
+TEST_CASE("page options: paper sizes, position and alignment", "[cli][page]") {
+    TempDir dir;
+    const std::string f = dir.file("f.svg");
+    std::ofstream(f) << kF;
+    // The F's drawing box is x 10…30, y 10…40 on its page; --position moves its top-left.
+    compile_json(f + " --machine axidraw --position 100,50 -o " + dir.file("p.ebb"));
+    const Polylines p = decode_ebb(slurp(dir.file("p.ebb")));
+    REQUIRE(p.size() == 2);
+    CHECK(distance(p[0].back(), {120, 50}) < 0.02);
+    // Centred on a letter-size landscape sheet (279.4 × 215.9): the box centre at the sheet's.
+    const auto rep = compile_json(f + " --machine axidraw --page letter --landscape --align centre -o " + dir.file("c.ebb"));
+    const auto& d = rep["page"]["drawing_mm"];
+    CHECK(0.5 * (d["min"][0].get<double>() + d["max"][0].get<double>()) == Approx(279.4 / 2).margin(1e-6));
+    CHECK(0.5 * (d["min"][1].get<double>() + d["max"][1].get<double>()) == Approx(215.9 / 2).margin(1e-6));
+    CHECK(rep["page"]["width_mm"].get<double>() == Approx(279.4));
+    const auto bad = run_ductus("compile " + f + " --machine axidraw --page a9 -o " + dir.file("x.ebb"));
+    CHECK(bad.exit_code == 2);
+    CHECK_THAT(bad.err, Contains("a4") && Contains("letter"));
+    const auto neg = run_ductus("compile " + f + " --machine axidraw --fit page --scale -1 -o " + dir.file("x.ebb"));
+    CHECK(neg.exit_code == 2);
+    CHECK_THAT(neg.err, Contains("positive"));
+}
+
+TEST_CASE("sigma geometry reports its deviation from the input honestly", "[cli][page]") {
+    TempDir dir;
+    const std::string f = dir.file("f.svg");
+    std::ofstream(f) << kF;
+    const auto exact = compile_json(f + " --machine grbl-servo -o " + dir.file("e.gcode"));
+    const auto sigma = compile_json(f + " --machine grbl-servo --geometry sigma -o " + dir.file("s.gcode"));
+    CHECK(exact["input_deviation_mm"].get<double>() < 0.05);
+    // ΣΛ strokes round the F's corner: the report says by how much, against the input itself.
+    CHECK(sigma["input_deviation_mm"].get<double>() > exact["input_deviation_mm"].get<double>());
+    const double measured = directed_distance(decode_gcode_servo(slurp(dir.file("s.gcode")), 1000.0), [&] {
+        Polylines e = svg_page_geometry(f);
+        for (auto& l : e)
+            for (Vec2& p : l) p.y = 50.0 - p.y;
+        return e;
+    }());
+    CHECK(sigma["input_deviation_mm"].get<double>() >= measured - 0.01);
+}
