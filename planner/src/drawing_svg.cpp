@@ -1,6 +1,7 @@
 // SVG reader: walks the document with the current transform (viewBox, units, nested transforms, the
-// y flip), turns every visible shape into strokes in millimetres, y upward. Hidden content
-// (display:none, visibility:hidden, <defs> unless <use>d, text, images, clip paths…) is ignored.
+// y flip), turns every visible shape into strokes in millimetres, y upward, cut into dashes where
+// stroke-dasharray says. What a pen cannot draw as the file shows it (text, images, clip paths,
+// fills, unresolved <use>, hidden layers) is counted into Trace::warnings, never dropped silently.
 #include <algorithm>
 #include <cmath>
 #include <optional>
@@ -31,9 +32,14 @@ struct ViewBox {
 };
 
 struct Ctx {
-    Affine m;            // user space → output millimetres (y up)
-    bool visible = true;  // the inherited visibility property
-    double ref_w = 100;  // the viewport in user units, for percentages
+    Affine m;               // user space → output millimetres (y up)
+    bool visible = true;    // the inherited visibility property
+    bool filled = true;     // the inherited fill is a paint (SVG's initial fill is black)
+    bool stroked = false;   // the inherited stroke is a paint (initial: none)
+    bool dots = false;      // round or square caps: a zero-length dash draws a dot
+    std::string dasharray;  // the inherited stroke-dasharray as written ("" or "none": solid)
+    std::string dashoffset; // the inherited stroke-dashoffset as written
+    double ref_w = 100;     // the viewport in user units, for percentages
     double ref_h = 100;
     int depth = 0;
     int use_depth = 0;
@@ -44,36 +50,80 @@ std::string local_name(std::string_view qualified) {
     return std::string(colon == std::string_view::npos ? qualified : qualified.substr(colon + 1));
 }
 
-/// The value of a presentation property: the style attribute wins over the attribute.
-std::optional<std::string> property(const pugi::xml_node& el, std::string_view name) {
-    const std::string style = el.attribute("style").value();
-    std::size_t pos = 0;
-    std::optional<std::string> from_style;
-    while (pos < style.size()) {
-        const auto semi = style.find(';', pos);
-        const std::string_view decl = std::string_view(style).substr(pos, semi == std::string::npos ? std::string::npos : semi - pos);
-        pos = semi == std::string::npos ? style.size() : semi + 1;
-        const auto colon = decl.find(':');
-        if (colon == std::string_view::npos) continue;
-        std::string key = lowercase(decl.substr(0, colon));
-        std::string value = lowercase(decl.substr(colon + 1));
-        auto strip = [](std::string& s) {
-            s.erase(0, s.find_first_not_of(" \t\r\n"));
-            s.erase(s.find_last_not_of(" \t\r\n") + 1);
-        };
-        strip(key);
-        strip(value);
-        if (key == name) from_style = value;
+void strip(std::string& s) {
+    s.erase(0, s.find_first_not_of(" \t\r\n"));
+    s.erase(s.find_last_not_of(" \t\r\n") + 1);
+}
+
+/// An element's presentation properties, lower case: the style attribute wins over the attribute.
+/// The style is parsed once, since an element is asked for several properties.
+class Properties {
+public:
+    explicit Properties(const pugi::xml_node& el) : el_(el) {
+        const std::string style = el.attribute("style").value();
+        std::size_t pos = 0;
+        while (pos < style.size()) {
+            const auto semi = style.find(';', pos);
+            const std::string_view decl =
+                std::string_view(style).substr(pos, semi == std::string::npos ? std::string::npos : semi - pos);
+            pos = semi == std::string::npos ? style.size() : semi + 1;
+            const auto colon = decl.find(':');
+            if (colon == std::string_view::npos) continue;
+            std::string key = lowercase(decl.substr(0, colon));
+            std::string value = lowercase(decl.substr(colon + 1));
+            strip(key);
+            strip(value);
+            style_.emplace_back(std::move(key), std::move(value));
+        }
     }
-    if (from_style) return from_style;
-    const pugi::xml_attribute a = el.attribute(std::string(name).c_str());
-    if (a) {
+
+    [[nodiscard]] std::optional<std::string> get(std::string_view name) const {
+        // The last declaration of a property wins, as in CSS.
+        for (auto it = style_.rbegin(); it != style_.rend(); ++it)
+            if (it->first == name) return it->second;
+        const pugi::xml_attribute a = el_.attribute(std::string(name).c_str());
+        if (!a) return std::nullopt;
         std::string v = lowercase(a.value());
-        v.erase(0, v.find_first_not_of(" \t\r\n"));
-        v.erase(v.find_last_not_of(" \t\r\n") + 1);
+        strip(v);
         return v;
     }
-    return std::nullopt;
+
+private:
+    pugi::xml_node el_;
+    std::vector<std::pair<std::string, std::string>> style_;
+};
+
+bool is_shape(std::string_view name) {
+    return name == "path" || name == "line" || name == "polyline" || name == "polygon" || name == "rect" ||
+           name == "circle" || name == "ellipse";
+}
+
+bool is_container(std::string_view name) {
+    return name == "g" || name == "a" || name == "switch" || name == "svg" || name == "use";
+}
+
+/// Whether the element or something inside it would draw (a shape, or a <use> of one). A symbol
+/// draws only where a <use> instantiates it, which `instance` says.
+bool draws_something(const pugi::xml_node& el, bool instance = false) {
+    const std::string name = local_name(el.name());
+    if (is_shape(name) || name == "use") return true;
+    if (!is_container(name) && !(instance && name == "symbol")) return false;
+    const auto children = el.children();
+    return std::any_of(children.begin(), children.end(), [](const pugi::xml_node& c) {
+        return c.type() == pugi::node_element && draws_something(c);
+    });
+}
+
+/// An attribute by local name whatever its namespace prefix (inkscape:groupmode, inkscape:label).
+pugi::xml_attribute attribute_local(const pugi::xml_node& el, std::string_view name) {
+    for (const pugi::xml_attribute& a : el.attributes())
+        if (local_name(a.name()) == name) return a;
+    return {};
+}
+
+/// "1 thing" / "3 things".
+std::string counted(std::size_t n, std::string_view one, std::string_view many) {
+    return std::to_string(n) + " " + std::string(n == 1 ? one : many);
 }
 
 class SvgReader {
@@ -95,7 +145,25 @@ public:
             input_error(source_, "root element", std::string("expected <svg>, found <") + root.name() + ">");
         index_ids(root, 0);
         root_ctx_ = root_context(root, "/svg");
-        walk_children(root, root_ctx_, "/svg");
+        {
+            // The root's own style (paints, dashes, visibility) is inherited by everything.
+            const Properties props(root);
+            if (props.get("display") == "none") {
+                note_hidden(root);
+            } else {
+                inherit_style(props, root_ctx_);
+                walk_children(root, root_ctx_, "/svg");
+            }
+        }
+        trace_.warnings = warnings();
+        // Say why a drawing came out empty when the reader knows (only text, say), naming what to do.
+        const bool drew = std::any_of(trace_.strokes.begin(), trace_.strokes.end(),
+                                      [](const TraceStroke& s) { return !s.points.empty(); });
+        if (!drew && !trace_.warnings.empty()) {
+            std::string why;
+            for (const DrawingWarning& w : trace_.warnings) why += "; " + w.message;
+            input_error(source_, "", "the drawing has no strokes (nothing to draw)" + why);
+        }
         return finish_trace(std::move(trace_), source_, options_);
     }
 
@@ -148,20 +216,25 @@ private:
     std::optional<LengthValue> length_value(const pugi::xml_node& el, const std::string& path, const char* attr) const {
         const pugi::xml_attribute a = el.attribute(attr);
         if (!a) return std::nullopt;
-        std::string_view s = a.value();
+        return parse_length(el, path, std::string("attribute ") + attr, a.value());
+    }
+
+    /// A <length> split into number and unit; `what` names it in errors ("attribute width").
+    LengthValue parse_length(const pugi::xml_node& el, const std::string& path, const std::string& what,
+                             std::string_view text) const {
+        std::string_view s = text;
         while (!s.empty() && (s.back() == ' ' || s.back() == '\t')) s.remove_suffix(1);
         while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
         std::size_t unit_at = s.size();
         while (unit_at > 0 && (std::isalpha(static_cast<unsigned char>(s[unit_at - 1])) || s[unit_at - 1] == '%')) --unit_at;
         // An exponent never ends a length, so "1e5" keeps its digits and "5em" leaves the unit "em".
         const auto v = parse_number(s.substr(0, unit_at));
-        if (!v) fail(el, path, std::string("attribute ") + attr + ": expected a length, found " + quote(a.value()));
-        if (!std::isfinite(*v)) fail(el, path, std::string("attribute ") + attr + ": not a finite length " + quote(a.value()));
+        if (!v) fail(el, path, what + ": expected a length, found " + quote(text));
+        if (!std::isfinite(*v)) fail(el, path, what + ": not a finite length " + quote(text));
         LengthValue out{*v, lowercase(s.substr(unit_at))};
-        if (out.unit != "" && out.unit != "px" && out.unit != "mm" && out.unit != "cm" && out.unit != "in" &&
+        if (!out.unit.empty() && out.unit != "px" && out.unit != "mm" && out.unit != "cm" && out.unit != "in" &&
             out.unit != "pt" && out.unit != "pc" && out.unit != "%")
-            fail(el, path, std::string("attribute ") + attr + ": unsupported unit '" + out.unit +
-                               "' (use px, mm, cm, in, pt, pc or %)");
+            fail(el, path, what + ": unsupported unit '" + out.unit + "' (use px, mm, cm, in, pt, pc or %)");
         return out;
     }
 
@@ -180,14 +253,18 @@ private:
                                  const Ctx& ctx) const {
         const auto lv = length_value(el, path, attr);
         if (!lv) return std::nullopt;
-        if (lv->unit == "%") {
+        return user_units(*lv, axis, ctx);
+    }
+
+    static double user_units(const LengthValue& lv, Axis axis, const Ctx& ctx) {
+        if (lv.unit == "%") {
             const double ref = axis == Axis::X ? ctx.ref_w
                                : axis == Axis::Y ? ctx.ref_h
                                                  : std::sqrt((ctx.ref_w * ctx.ref_w + ctx.ref_h * ctx.ref_h) / 2.0);
-            return lv->value * ref / 100.0;
+            return lv.value * ref / 100.0;
         }
-        if (lv->unit.empty() || lv->unit == "px") return lv->value;
-        return lv->value * mm_per(lv->unit) * kPxPerMm;
+        if (lv.unit.empty() || lv.unit == "px") return lv.value;
+        return lv.value * mm_per(lv.unit) * kPxPerMm;
     }
 
     double length_or(const pugi::xml_node& el, const std::string& path, const char* attr, Axis axis, const Ctx& ctx,
@@ -311,14 +388,19 @@ private:
         if (++visits_ > kUseExpansion * elements_ + kUseAllowance)
             fail(el, path, "<use> references expand the document to more than " + std::to_string(visits_ - 1) + " elements");
         const std::string name = local_name(el.name());
-        if (property(el, "display") == "none") return;
+        const Properties props(el);
+        if (props.get("display") == "none") {
+            note_hidden(el);
+            return;
+        }
         Ctx ctx = parent;
         ++ctx.depth;
-        if (const auto vis = property(el, "visibility")) {
-            if (*vis == "visible") ctx.visible = true;
-            else if (*vis == "hidden" || *vis == "collapse") ctx.visible = false;
-        }
+        inherit_style(props, ctx);
         ctx.m = parent.m * element_transform(el, path);
+        // Neither property is inherited: each element that sets one is one thing not drawn as shown.
+        const auto clip = props.get("clip-path");
+        const auto mask = props.get("mask");
+        if ((clip && !clip->empty() && *clip != "none") || (mask && !mask->empty() && *mask != "none")) ++clipped_;
 
         if (name == "g" || name == "a" || name == "switch") {
             walk_children(el, ctx, path);
@@ -326,12 +408,48 @@ private:
             nested_svg(el, ctx, path, nullptr);
         } else if (name == "use") {
             use(el, ctx, path);
-        } else if (name == "path" || name == "line" || name == "polyline" || name == "polygon" || name == "rect" ||
-                   name == "circle" || name == "ellipse") {
+        } else if (is_shape(name)) {
             if (ctx.visible) shape(el, name, ctx, path);
+            else ++hidden_elements_;
+        } else if (name == "text") {
+            // Its tspan and textPath children are part of it, not counted again.
+            if (ctx.visible) ++texts_;
+        } else if (name == "image") {
+            if (ctx.visible) ++images_;
         }
-        // Everything else (defs, symbol, clipPath, mask, marker, pattern, text, image, style,
-        // metadata, editor namespaces…) draws nothing by itself.
+        // Everything else (defs, symbol, clipPath, mask, marker, pattern, style, metadata, editor
+        // namespaces…) draws nothing by itself.
+    }
+
+    /// Applies the inherited properties an element sets to the context its content is drawn in.
+    static void inherit_style(const Properties& props, Ctx& ctx) {
+        auto with = [&](std::string_view name, auto&& apply) {
+            // "inherit" (and an empty value) leaves the parent's value, which the context already holds.
+            if (const auto v = props.get(name); v && !v->empty() && *v != "inherit") apply(*v);
+        };
+        // "transparent" paints nothing, as "none" does.
+        auto is_paint = [](const std::string& v) { return v != "none" && v != "transparent"; };
+        with("visibility", [&](const std::string& v) {
+            if (v == "visible") ctx.visible = true;
+            else if (v == "hidden" || v == "collapse") ctx.visible = false;
+        });
+        with("fill", [&](const std::string& v) { ctx.filled = is_paint(v); });
+        with("stroke", [&](const std::string& v) { ctx.stroked = is_paint(v); });
+        with("stroke-linecap", [&](const std::string& v) { ctx.dots = v == "round" || v == "square"; });
+        with("stroke-dasharray", [&](const std::string& v) { ctx.dasharray = v; });
+        with("stroke-dashoffset", [&](const std::string& v) { ctx.dashoffset = v; });
+    }
+
+    /// Counts content skipped by display:none, if it would have drawn something; layers by name.
+    void note_hidden(const pugi::xml_node& el, bool instance = false) {
+        if (!draws_something(el, instance)) return;
+        if (std::string_view(attribute_local(el, "groupmode").value()) == "layer") {
+            std::string label = attribute_local(el, "label").value();
+            if (label.empty()) label = el.attribute("id").value();
+            hidden_layers_.push_back(std::move(label));
+        } else {
+            ++hidden_elements_;
+        }
     }
 
     void nested_svg(const pugi::xml_node& el, Ctx ctx, const std::string& path, const pugi::xml_node* use_el) {
@@ -361,17 +479,27 @@ private:
     void use(const pugi::xml_node& el, Ctx ctx, const std::string& path) {
         std::string href = el.attribute("href").value();
         if (href.empty()) href = el.attribute("xlink:href").value();
-        if (href.empty() || href[0] != '#') return;  // external references are not followed
-        const auto it = ids_.find(href.substr(1));
-        if (it == ids_.end()) fail(el, path, "reference " + quote(href) + " names no element");
+        if (href.empty()) return;  // no reference at all: nothing was meant to be drawn
+        // External references are not followed: like a dangling one, the <use> draws nothing.
+        const auto it = href[0] == '#' ? ids_.find(href.substr(1)) : ids_.end();
+        if (it == ids_.end()) {
+            if (unresolved_++ == 0) first_unresolved_ = href;
+            return;
+        }
         if (++ctx.use_depth > kMaxUseDepth) fail(el, path, "<use> references nested too deeply (a cycle?)");
         ctx.m = ctx.m * Affine::translate(length_or(el, path, "x", Axis::X, ctx, 0), length_or(el, path, "y", Axis::Y, ctx, 0));
         const pugi::xml_node target = it->second;
         const std::string tname = local_name(target.name());
         const std::string tpath = path + " -> #" + href.substr(1);
-        if (property(target, "display") == "none") return;
         if (tname == "symbol" || tname == "svg") {
+            // walk() is skipped for these, so their own display and style are read here.
+            const Properties props(target);
+            if (props.get("display") == "none") {
+                note_hidden(target, true);
+                return;
+            }
             Ctx inner = ctx;
+            inherit_style(props, inner);
             inner.m = ctx.m * element_transform(target, tpath);
             if (tname == "symbol" && !target.attribute("viewBox")) walk_children(target, inner, tpath);
             else nested_svg(target, inner, tpath, &el);
@@ -405,7 +533,168 @@ private:
             if (attr) fail_attr(el, path, attr, e);
             fail(el, path, e.what());
         }
-        for (TraceStroke& s : f.take()) trace_.strokes.push_back(std::move(s));
+        std::vector<TraceStroke> strokes = f.take();
+        if (strokes.empty()) return;
+        if (ctx.filled && !ctx.stroked) ++fill_only_;
+        if (const auto pattern = dash_pattern(el, path, ctx)) strokes = dashed(strokes, *pattern, ctx.dots, el, path);
+        for (TraceStroke& s : strokes) trace_.strokes.push_back(std::move(s));
+    }
+
+    // ---- dashes ----
+
+    struct DashPattern {
+        std::vector<double> mm;  ///< dash, gap, dash, gap… in output millimetres (an even count)
+        double offset_mm = 0.0;
+    };
+
+    /// The shape's stroke-dasharray in output millimetres; nullopt for a solid stroke.
+    std::optional<DashPattern> dash_pattern(const pugi::xml_node& el, const std::string& path, const Ctx& ctx) const {
+        if (ctx.dasharray.empty() || ctx.dasharray == "none") return std::nullopt;
+        DashPattern d;
+        double sum = 0.0;
+        const std::string& list = ctx.dasharray;
+        for (std::size_t i = 0; i < list.size();) {
+            const std::size_t start = list.find_first_not_of(", \t\r\n", i);
+            if (start == std::string::npos) break;
+            i = std::min(list.find_first_of(", \t\r\n", start), list.size());
+            const std::string_view item = std::string_view(list).substr(start, i - start);
+            const double v = user_units(parse_length(el, path, "stroke-dasharray", item), Axis::Other, ctx);
+            if (v < 0.0) fail(el, path, "stroke-dasharray: negative length " + quote(item));
+            d.mm.push_back(v);
+            sum += v;
+        }
+        if (!(sum > 0.0)) return std::nullopt;  // all zeros (or no numbers) is a solid stroke, as SVG says
+        // An odd list is repeated to make dash and gap alternate.
+        if (d.mm.size() % 2 != 0) d.mm.insert(d.mm.end(), d.mm.begin(), d.mm.end());
+        // Lengths are in user units: scaled by the transform, by its mean stretch when non-uniform.
+        const double smax = ctx.m.max_scale();
+        const double smin = smax > 0.0 ? std::abs(ctx.m.a * ctx.m.d - ctx.m.b * ctx.m.c) / smax : 0.0;
+        const double scale = (smax + smin) / 2.0;
+        // A collapsed or overflowing transform leaves no pattern to follow: the stroke stays whole.
+        if (!(sum * scale > 0.0) || !std::isfinite(sum * scale)) return std::nullopt;
+        for (double& v : d.mm) v *= scale;
+        if (!ctx.dashoffset.empty())
+            d.offset_mm = user_units(parse_length(el, path, "stroke-dashoffset", ctx.dashoffset), Axis::Other, ctx) * scale;
+        if (!std::isfinite(d.offset_mm)) d.offset_mm = 0.0;
+        return d;
+    }
+
+    /// Cuts every stroke along the pattern; each subpath starts the pattern afresh, as SVG does.
+    std::vector<TraceStroke> dashed(const std::vector<TraceStroke>& strokes, const DashPattern& d, bool dots,
+                                    const pugi::xml_node& el, const std::string& path) {
+        const std::size_t n = d.mm.size();
+        double period = 0.0;
+        for (double v : d.mm) period += v;
+        // Dashes much shorter than the coordinates' rounding are crumbs of the arithmetic, not marks.
+        constexpr double kCrumbMm = 1e-9;
+        std::size_t points_in = 0;
+        for (const TraceStroke& s : strokes) points_in += s.points.size();
+        // The flattened points were paid for already; the cuts are paid from what is left. Every
+        // step of the loop below adds a point, so this also bounds the work.
+        const std::size_t limit = points_in + budget_;
+        std::size_t points_out = 0;
+        std::vector<TraceStroke> out;
+        TraceStroke cur;
+        auto add = [&](Vec2 p) {
+            if (++points_out > limit)
+                fail(el, path, "stroke-dasharray: the dashes need more points than the point limit allows");
+            cur.points.push_back(TracePoint{p});
+        };
+        bool dot = false;  // the open dash comes from a zero-length entry: a dot with round caps
+        auto finish = [&] {
+            double len = 0.0;
+            for (std::size_t k = 1; k < cur.points.size(); ++k)
+                len += distance(cur.points[k - 1].position, cur.points[k].position);
+            if (len > kCrumbMm) out.push_back(std::move(cur));
+            else if (dot && dots && !cur.points.empty()) out.push_back(TraceStroke{{cur.points.front()}});
+            cur = TraceStroke{};
+        };
+        for (const TraceStroke& s : strokes) {
+            if (s.points.empty()) continue;
+            // The offset moves the start into the pattern: entry i, `left` millimetres of it to go.
+            double phase = std::fmod(d.offset_mm, period);
+            if (phase < 0.0) phase += period;
+            std::size_t i = 0;
+            for (std::size_t k = 0; k < n && (phase > d.mm[i] || (phase == d.mm[i] && d.mm[i] > 0.0)); ++k) {
+                phase -= d.mm[i];
+                i = (i + 1) % n;
+            }
+            double left = std::max(0.0, d.mm[i] - phase);
+            bool on = i % 2 == 0;
+            dot = on && d.mm[i] == 0.0;
+            if (on) add(s.points.front().position);
+            for (std::size_t p = 1; p < s.points.size(); ++p) {
+                const Vec2 a = s.points[p - 1].position;
+                const Vec2 b = s.points[p].position;
+                const double len = distance(a, b);
+                double pos = 0.0;
+                while (len - pos > left) {  // the current entry ends inside this segment
+                    pos += left;
+                    add(a + (b - a) * (pos / len));  // ends a dash, or starts one after a gap
+                    if (on) finish();
+                    on = !on;
+                    i = (i + 1) % n;
+                    left = d.mm[i];
+                    dot = on && left == 0.0;
+                }
+                left -= len - pos;
+                if (on) add(b);
+            }
+            if (on) finish();
+        }
+        budget_ -= std::min(budget_, points_out > points_in ? points_out - points_in : 0);
+        return out;
+    }
+
+    // ---- warnings ----
+
+    /// One warning per kind that occurred, in a fixed order, each saying what to do.
+    [[nodiscard]] std::vector<DrawingWarning> warnings() const {
+        std::vector<DrawingWarning> out;
+        auto add = [&](const char* kind, std::size_t count, std::string message) {
+            if (count > 0) out.push_back(DrawingWarning{kind, count, std::move(message)});
+        };
+        add("text", texts_,
+            counted(texts_, "<text> element is", "<text> elements are") +
+                " not plotted: use `ductus text` for lettering, or convert text to paths in your editor"
+                " (Inkscape: Path > Object to Path)");
+        add("image", images_,
+            counted(images_, "<image> element is", "<image> elements are") +
+                " not plotted (a pen cannot draw raster images): convert images to paths in your editor"
+                " (Inkscape: Path > Trace Bitmap)");
+        add("unresolved-reference", unresolved_,
+            unresolved_ == 1 ? "1 <use> draws nothing: its reference " + quote(first_unresolved_) +
+                                   " names no element in this file (external files are not read)"
+                             : std::to_string(unresolved_) + " <use> elements draw nothing: their references (the first " +
+                                   quote(first_unresolved_) +
+                                   ") name no element in this file (external files are not read)");
+        add("fill-only", fill_only_,
+            (fill_only_ == 1 ? std::string("1 filled shape without a stroke is drawn as its outline")
+                             : std::to_string(fill_only_) + " filled shapes without a stroke are drawn as their outlines") +
+                " (fills are not hatched): hatch fills in your editor, or give the shapes a stroke");
+        add("clip-path", clipped_,
+            counted(clipped_, "element has a clip path or mask, which is", "elements have clip paths or masks, which are") +
+                " not applied: the whole shape is drawn (cut the paths in your editor if the clipped parts must"
+                " not be plotted)");
+        const std::size_t hidden = hidden_layers_.size() + hidden_elements_;
+        if (hidden > 0) {
+            std::string m;
+            if (!hidden_layers_.empty()) {
+                m = hidden_layers_.size() == 1 ? "hidden layer " : "hidden layers ";
+                constexpr std::size_t kNamed = 5;
+                for (std::size_t k = 0; k < hidden_layers_.size() && k < kNamed; ++k)
+                    m += (k > 0 ? ", " : "") + quote(hidden_layers_[k]);
+                if (hidden_layers_.size() > kNamed) m += ", …";
+                if (hidden_elements_ > 0) m += " and";
+            }
+            if (hidden_elements_ > 0)
+                m += (m.empty() ? "" : " ") +
+                     counted(hidden_elements_, "hidden element", "hidden elements") + " (display:none or visibility:hidden)";
+            m += std::string(" skipped: make ") + (hidden == 1 ? "it" : "them") + " visible in your editor to plot " +
+                 (hidden == 1 ? "it" : "them");
+            add("hidden", hidden, std::move(m));
+        }
+        return out;
     }
 
     void basic_shape(const pugi::xml_node& el, const std::string& name, const Ctx& ctx, const std::string& path,
@@ -478,6 +767,15 @@ private:
     std::unordered_map<std::string, pugi::xml_node> ids_;
     Ctx root_ctx_;
     Trace trace_;
+    // What is not drawn as shown, for warnings().
+    std::size_t texts_ = 0;
+    std::size_t images_ = 0;
+    std::size_t unresolved_ = 0;
+    std::string first_unresolved_;
+    std::size_t fill_only_ = 0;
+    std::size_t clipped_ = 0;
+    std::size_t hidden_elements_ = 0;
+    std::vector<std::string> hidden_layers_;
 };
 
 }  // namespace
