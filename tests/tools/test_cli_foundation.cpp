@@ -88,3 +88,28 @@ TEST_CASE("bench sigma prints samples_per_s", "[cli][bench]") {
     const auto doc = nlohmann::json::parse(r.out);
     CHECK(doc["samples_per_s"].get<double>() > 0.0);
 }
+
+TEST_CASE("an unknown command is named, exit 2", "[cli][errors]") {
+    const auto r = run_ductus("frobnicate --json");
+    CHECK(r.exit_code == 2);
+    CHECK_THAT(r.err, Contains("unknown command 'frobnicate'") && Contains("ductus --help"));
+    // Options before the command and known commands still go to CLI11.
+    CHECK(run_ductus("--version").exit_code == 0);
+}
+
+TEST_CASE("an output path that is a folder, or in a missing folder, exits 2 naming it and writes nothing", "[cli][render][errors]") {
+    TempDir dir;
+    std::filesystem::create_directories(dir.file("out"));
+    const auto folder = run_ductus("render " + kExample + " -o " + dir.file("out"));
+    CHECK(folder.exit_code == 2);
+    CHECK_THAT(folder.err, Contains(dir.file("out")) && Contains("is a directory"));
+    CHECK(std::filesystem::is_empty(dir.file("out")));
+    const auto missing = run_ductus("render " + kExample + " -o " + dir.file("nowhere/out.svg"));
+    CHECK(missing.exit_code == 2);
+    CHECK_THAT(missing.err, Contains("folder '") && Contains(dir.file("nowhere") + "' does not exist"));
+    CHECK_FALSE(std::filesystem::exists(dir.file("nowhere")));
+    // No temporary file left next to the folder either.
+    std::size_t entries = 0;
+    for ([[maybe_unused]] const auto& e : std::filesystem::directory_iterator(dir.path())) ++entries;
+    CHECK(entries == 1);
+}

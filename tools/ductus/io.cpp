@@ -44,7 +44,15 @@ void write_output(const std::string& path, std::string_view content) {
         return;
     }
     const std::filesystem::path target(path);
-    if (target.has_parent_path()) std::filesystem::create_directories(target.parent_path());
+    // Checked first so the user reads what is wrong with the path (a rename onto a folder reports
+    // an errno that names nothing), and a mistyped folder is not created.
+    std::error_code ec;
+    if (std::filesystem::is_directory(target, ec)) throw InputError(path + ": is a directory, expected a file name");
+    const std::filesystem::path parent = target.parent_path();
+    if (!parent.empty() && !std::filesystem::is_directory(parent, ec)) {
+        throw InputError(path + ": folder '" + parent.string() + "' " +
+                         (std::filesystem::exists(parent, ec) ? "is not a folder" : "does not exist"));
+    }
     std::random_device rd;
     const std::filesystem::path tmp = target.string() + ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(rd());
     {
@@ -53,12 +61,10 @@ void write_output(const std::string& path, std::string_view content) {
         out.write(content.data(), static_cast<std::streamsize>(content.size()));
         out.flush();
         if (!out) {
-            std::error_code ec;
             std::filesystem::remove(tmp, ec);
             throw WorkError(path + ": write failed");
         }
     }
-    std::error_code ec;
     std::filesystem::rename(tmp, target, ec);
     if (ec) {
         std::filesystem::remove(tmp, ec);

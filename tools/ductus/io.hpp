@@ -10,7 +10,8 @@ namespace ductus::cli {
 /// Whole file (or stdin for "-"). InputError naming the path when it cannot be read.
 std::string read_input(const std::string& path);
 
-/// Writes `content` to `path` atomically, or to stdout for "-". Creates parent folders.
+/// Writes `content` to `path` atomically, or to stdout for "-". InputError when `path` is a folder
+/// or its folder does not exist (folders are not created: a typo would silently make one).
 void write_output(const std::string& path, std::string_view content);
 
 /// Lower-case extension without the dot ("" when none).

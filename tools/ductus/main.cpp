@@ -2,6 +2,7 @@
 #include <cstdio>
 #include <exception>
 #include <iostream>
+#include <string>
 
 #include <CLI/CLI.hpp>
 
@@ -14,6 +15,16 @@ int main(int argc, char** argv) {
     app.require_subcommand(1);
     app.fallthrough(false);
     ductus::cli::setup_all_commands(app);
+    // CLI11 reports an unknown first word as an unexpected argument without naming the command.
+    if (argc > 1 && argv[1][0] != '-') {
+        const std::string word = argv[1];
+        try {
+            (void)app.get_subcommand(word);
+        } catch (const CLI::OptionNotFound&) {
+            std::cerr << "ductus: error: unknown command '" << word << "'; see `ductus --help`\n";
+            return 2;
+        }
+    }
     try {
         app.parse(argc, argv);
     } catch (const CLI::ParseError& e) {
