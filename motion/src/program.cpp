@@ -44,7 +44,9 @@ std::string Program::text() const {
         }
         return out;
     }
-    const char end = dialect == Dialect::ebb ? '\r' : '\n';
+    // EBB files too end lines with LF, so line tools read them; the link ends each command with the
+    // CR the board wants (link::EbbSession).
+    const char end = '\n';
     std::size_t size = 0;
     for (const Command& c : commands) size += c.text.size() + 1;
     out.reserve(size);

@@ -34,8 +34,8 @@ TEST_CASE("EBB: steps per motor add up to the exact positions, moves within the 
         // Where each gesture starts, in exact machine mm, from the same layout.
         const auto gestures = layout(input, m, o.layout);
         const std::string text = p.text();
-        REQUIRE(text.find('\n') == std::string::npos);
-        const auto cmds = split(text, '\r');
+        REQUIRE(text.find('\r') == std::string::npos);  // one command per LF-ended line
+        const auto cmds = split(text, '\n');
         REQUIRE(cmds.size() == p.commands.size());
         CHECK(cmds[0].rfind("EM,", 0) == 0);
         auto steps_of = [&](Vec2 pos) {

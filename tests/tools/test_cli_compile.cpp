@@ -1,6 +1,7 @@
 // End-to-end: ductus machines, compile (G-code, EBB, set-points, report, preview, guard) and sample --machine.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <fstream>
 #include <sstream>
 
@@ -70,7 +71,11 @@ TEST_CASE("compile speaks EBB for the AxiDraw and set-points for the arms", "[cl
     REQUIRE(e.exit_code == 0);
     const std::string ebb = slurp(dir.file("out.ebb"));
     CHECK(ebb.rfind("EM,", 0) == 0);
-    CHECK_THAT(ebb, Contains("\rSM,") && Contains("\rSP,0,") && Contains("\rSP,1,"));
+    CHECK_THAT(ebb, Contains("\nSM,") && Contains("\nSP,0,") && Contains("\nSP,1,"));
+    // One command per LF-ended line, as wc -l and head read it (the link sends the board its CR).
+    CHECK(ebb.find('\r') == std::string::npos);
+    CHECK(ebb.back() == '\n');
+    CHECK(static_cast<long>(std::count(ebb.begin(), ebb.end(), '\n')) == nlohmann::json::parse(e.out)["commands"].get<long>());
     CHECK(nlohmann::json::parse(e.out)["format"] == "ebb");
     const auto s = run_ductus("compile " + kLoops + " --machine scara -o " + dir.file("arm.csv"));
     REQUIRE(s.exit_code == 0);

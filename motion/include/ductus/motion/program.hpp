@@ -47,8 +47,8 @@ struct Program {
     [[nodiscard]] double duration() const {
         return commands.empty() ? 0.0 : commands.back().start_s + commands.back().duration_s;
     }
-    /// The program as the device reads it: G-code lines ending in "\n", EBB commands ending in "\r",
-    /// set-points as CSV "t,<a>,<b>,pen" with a header.
+    /// The program as a file: G-code lines and EBB commands ending in "\n" (the EBB link sends each
+    /// command with the CR the board wants), set-points as CSV "t,<a>,<b>,pen" with a header.
     [[nodiscard]] std::string text() const;
     /// Set-points as JSON lines: {"t":…,"q":[a,b],"pen":0|1,"x":…,"y":…} (one object per line).
     [[nodiscard]] std::string setpoints_jsonl() const;
