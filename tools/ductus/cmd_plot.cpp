@@ -5,12 +5,16 @@
 #include <poll.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
 #include <memory>
+#include <optional>
+#include <string>
 
 #include <nlohmann/json.hpp>
 
@@ -18,6 +22,7 @@
 #include "connect.hpp"
 #include "ductus/drivers/ebb_plot.hpp"
 #include "ductus/drivers/grbl_plot.hpp"
+#include "ductus/drivers/journal.hpp"
 #include "ductus/drivers/setpoint_plot.hpp"
 #include "ductus/motion/machine.hpp"
 #include "ductus/sim/motion_log.hpp"
@@ -37,7 +42,7 @@ void plot_on_sigterm(int) { g_sigterm.store(1); }
 
 struct PlotOptions {
     std::string input;
-    std::string machine = "grbl-servo";
+    std::string machine;  ///< empty: from the journal or the program (infer_machine)
     std::string port = "auto";
     std::string resume;
     std::string journal;
@@ -90,6 +95,84 @@ drivers::HoldChoice read_choice() {
     return drivers::HoldChoice::pending;
 }
 
+std::string preset_list() {
+    std::string list;
+    for (const auto& n : motion::preset_names()) list += (list.empty() ? "" : ", ") + n;
+    return list;
+}
+
+/// The machine a program is for when --machine is not given: an EBB file is for the AxiDraw, G-code
+/// `ductus compile` wrote names its machine in its first line; anything else cannot tell.
+std::string infer_machine(const std::string& input) {
+    const std::string protocol = file_protocol(input);
+    std::string why;
+    if (protocol == "ebb") {
+        std::cerr << "ductus: plot: " << input << " is EBB commands: plotting on the 'axidraw' preset (--machine for another)\n";
+        return "axidraw";
+    }
+    if (protocol == "grbl") {
+        const std::optional<std::string> named = gcode_compiled_for(read_input(input));
+        if (named) {
+            const auto presets = motion::preset_names();
+            if (std::find(presets.begin(), presets.end(), *named) != presets.end()) {
+                std::cerr << "ductus: plot: " << input << " was compiled for '" << *named << "': plotting on that preset\n";
+                return *named;
+            }
+            why = input + " was compiled for machine '" + *named + "', which is no preset (give its profile JSON)";
+        } else {
+            why = input + " is G-code that does not name its machine";
+        }
+    } else {
+        why = (input == "-" ? std::string("standard input") : input) + " is a drawing, compiled for the machine first";
+    }
+    throw InputError("plot: --machine is required: " + why + "; presets: " + preset_list() + " (or a profile JSON's path)");
+}
+
+/// A program file the machine cannot take is refused before anything is connected or written.
+void check_file_fits(const std::string& input, const motion::MachineProfile& m) {
+    const std::string file = file_protocol(input), machine = machine_protocol(m);
+    if (file.empty() || file == machine) return;
+    auto speaks = [](const std::string& p) { return p == "ebb" ? std::string("EBB commands") : p == "grbl" ? std::string("G-code") : "set-points"; };
+    throw InputError("plot: " + input + " is " + speaks(file) + " but machine '" + m.name + "' takes " + speaks(machine) + " (" +
+                     std::string(motion::to_string(m.dialect)) + "); compile the drawing for it, or pass the machine the file was made for");
+}
+
+/// Where a new plot's journal goes. A journal that records an unfinished plot of another program (or
+/// is no journal at all) is how that plot continues, so it is kept: the default path moves on to
+/// INPUT.2.journal, INPUT.3.journal, …; a path the user named is refused.
+std::string choose_journal(const PlotOptions& o, const PlotProgram& program) {
+    const bool named = !o.journal.empty();
+    if (program.protocol == "setpoints") return {};  // arms keep no journal (see run_plot)
+    const std::string first = named ? o.journal : (o.input.empty() || o.input == "-") ? std::string() : o.input + ".journal";
+    if (first.empty()) return first;
+    // Why the journal at `path` must be kept, or "" when a new plot may replace it.
+    auto keep = [&](const std::string& path) -> std::string {
+        std::error_code ec;
+        if (!std::filesystem::exists(path, ec)) return {};
+        try {
+            const drivers::Journal j = drivers::read_journal(path);
+            if (j.state.done || (j.header.protocol == program.protocol && j.header.lines == program.lines)) return {};
+            return path + " holds an unfinished plot of another program (" + (j.header.source.empty() ? "?" : j.header.source) + ", " +
+                   std::to_string(j.state.acked + 1) + " of " + std::to_string(j.header.lines.size()) +
+                   " lines done); continue it with `ductus plot --resume " + path + "`";
+        } catch (const InputError&) {
+            return path + " exists and is not a plot journal";
+        }
+    };
+    std::string why = keep(first);
+    if (why.empty()) return first;
+    if (named) throw InputError("plot: --journal " + why + ", or name another journal");
+    const std::string stem = o.input + ".";
+    for (int n = 2; n < 1000; ++n) {
+        const std::string next = stem + std::to_string(n) + ".journal";
+        if (keep(next).empty()) {
+            std::cerr << "ductus: plot: kept " << why << "; this plot's journal is " << next << "\n";
+            return next;
+        }
+    }
+    throw InputError("plot: " + why + "; pass --journal PATH for this plot's");
+}
+
 void run_plot(const PlotOptions& o) {
     std::optional<drivers::Journal> journal;
     PlotProgram program;
@@ -103,11 +186,35 @@ void run_plot(const PlotOptions& o) {
         program.protocol = journal->header.protocol;
         if (!journal->header.machine.empty()) machine_name = journal->header.machine;
         if (port == "auto" && !journal->header.port.empty()) port = journal->header.port;
+        if (machine_name.empty()) {
+            throw InputError("plot: --machine is required: journal " + o.resume + " does not name its machine; presets: " + preset_list());
+        }
+    } else {
+        if (o.input.empty()) throw InputError("plot: an input file (or --resume JOURNAL) is required");
+        if (machine_name.empty()) machine_name = infer_machine(o.input);
     }
     motion::MachineProfile m = motion::load_machine(machine_name);
-    if (o.resume.empty() && o.input.empty()) throw InputError("plot: an input file (or --resume JOURNAL) is required");
-    std::string journal_path = !o.resume.empty() ? o.resume : !o.journal.empty() ? o.journal
-                                     : (o.input.empty() || o.input == "-") ? std::string() : o.input + ".journal";
+    if (journal && program.protocol != machine_protocol(m)) {
+        throw InputError("--resume " + o.resume + ": the journal's program is for the " + program.protocol + " protocol but machine '" +
+                         m.name + "' takes " + machine_protocol(m));
+    }
+    const bool adopt = o.adopt_settings && o.resume.empty() && m.dialect != motion::Dialect::ebb && m.dialect != motion::Dialect::setpoints;
+    std::string journal_path = o.resume;
+    if (o.resume.empty()) {
+        check_file_fits(o.input, m);
+        if (file_protocol(o.input) == "grbl" && !o.machine.empty()) {
+            if (const auto named = gcode_compiled_for(read_input(o.input)); named && *named != m.name.substr(0, 24)) {
+                std::cerr << "ductus: warning: " << o.input << " was compiled for '" << *named << "', plotting on '" << m.name
+                          << "' (times and limits are that machine's)\n";
+            }
+        }
+        // Load before connecting, so a program that cannot be plotted is refused with nothing touched
+        // (--adopt-settings plans with the firmware's limits: it loads once they are read).
+        if (!adopt) {
+            program = load_plot_program(o.input, m, o.layout.options());
+            journal_path = choose_journal(o, program);
+        }
+    }
     if (journal && program.protocol == "setpoints" && !journal->state.done) {
         // The framed protocol acknowledges receipt, not execution: after a disconnect the arm may have
         // dropped set-points it had acknowledged, so a resume could not promise each exactly once.
@@ -119,7 +226,7 @@ void run_plot(const PlotOptions& o) {
     co.wait_for_device = o.wait_for_device;
     const std::unique_ptr<Connection> conn = connect_device(port, m, co);
     Connection& c = *conn;
-    if (o.adopt_settings && o.resume.empty() && m.dialect != motion::Dialect::ebb && m.dialect != motion::Dialect::setpoints) {
+    if (adopt) {
         // Plan with the firmware's own limits: read $$ first, then compile.
         if (m.kinematics.kind != motion::KinematicsKind::cartesian) {
             throw InputError("--adopt-settings: GRBL's $110/$120 are per motor; only cartesian machines can adopt them");
@@ -139,8 +246,13 @@ void run_plot(const PlotOptions& o) {
         m.gcode.acceleration = std::min(m.actuators[0].acceleration, m.actuators[1].acceleration);
         m.gcode.junction_deviation = get(11, m.gcode.junction_deviation);
         std::cerr << "ductus: adopted the firmware's limits ($110/$111 rate, $120/$121 acceleration, $11 junction deviation)\n";
+        program = load_plot_program(o.input, m, o.layout.options());
+        journal_path = choose_journal(o, program);
     }
-    if (o.resume.empty()) program = load_plot_program(o.input, m, o.layout.options());
+    if (program.untimed > 0) {
+        std::cerr << "ductus: warning: the time estimate leaves out " << program.untimed
+                  << " HM/L3 command(s): their durations depend on where the motors stand\n";
+    }
 
     std::signal(SIGINT, plot_on_sigint);
     std::signal(SIGTERM, plot_on_sigterm);
@@ -278,7 +390,9 @@ void setup_plot(CLI::App& root) {
     auto o = std::make_shared<PlotOptions>();
     CLI::App* cmd = root.add_subcommand("plot", "Stream a program (or a drawing, compiled first) to a plotter, with pause, resume and a crash-safe journal");
     cmd->add_option("input", o->input, "G-code (.gcode/.nc/.ngc), EBB commands (.ebb), or a drawing to compile");
-    cmd->add_option("-m,--machine", o->machine, "Machine preset or profile JSON")->capture_default_str();
+    cmd->add_option("-m,--machine", o->machine,
+                    "Machine preset or profile JSON (default: axidraw for .ebb files, the preset a compiled G-code file names "
+                    "in its first line, the journal's with --resume; otherwise required)");
     cmd->add_option("-p,--port", o->port, "Serial port, pty, tcp://host:port, auto, sim:grbl, sim:ebb or sim:arm")->capture_default_str();
     cmd->add_option("--baud", o->baud, "Baud rate (also the simulated line's rate)")->capture_default_str();
     cmd->add_option("--resume", o->resume, "Continue the plot recorded in this journal");

@@ -1,10 +1,13 @@
 #include "plot_program.hpp"
 
-#include <cstdio>
-
+#include <algorithm>
+#include <cctype>
+#include <charconv>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
-#include <sstream>
+#include <optional>
+#include <string_view>
 
 #include "ductus/drivers/setpoint_plot.hpp"
 #include "ductus/firmware_link/gcode_state.hpp"
@@ -61,13 +64,109 @@ void estimate_gcode_times(PlotProgram& p, const motion::MachineProfile& m) {
     p.estimated_s = t;
 }
 
+namespace {
+
+/// An EBB command's name (upper case) and its numeric fields; nullopt for a field that is no integer.
+std::string ebb_fields(std::string_view command, std::vector<std::optional<double>>& args) {
+    args.clear();
+    const auto comma = command.find(',');
+    std::string name(command.substr(0, comma));
+    for (char& c : name) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+    while (!name.empty() && name.back() == ' ') name.pop_back();
+    std::string_view rest = comma == std::string_view::npos ? std::string_view() : command.substr(comma + 1);
+    while (comma != std::string_view::npos) {
+        const auto next = rest.find(',');
+        std::string_view f = rest.substr(0, next);
+        while (!f.empty() && f.front() == ' ') f.remove_prefix(1);
+        while (!f.empty() && f.back() == ' ') f.remove_suffix(1);
+        if (!f.empty() && f.front() == '+') f.remove_prefix(1);
+        long long v = 0;
+        const auto r = std::from_chars(f.data(), f.data() + f.size(), v);
+        args.push_back(!f.empty() && r.ec == std::errc() && r.ptr == f.data() + f.size() ? std::optional<double>(static_cast<double>(v))
+                                                                                        : std::nullopt);
+        if (next == std::string_view::npos) break;
+        rest.remove_prefix(next + 1);
+    }
+    return name;
+}
+
+constexpr double kEbbTick = 1.0 / 25000.0;  // the board's motion interrupt, s
+constexpr double kEbbRateOne = 2147483648.0;  // LM/LT rate (and accumulator) units per step: 2^31
+
+/// Ticks an LM axis needs for `steps` at `rate` per tick, `accel` added to the rate every tick: the
+/// accumulated rate n·rate + accel·n(n−1)/2 reaches steps·2^31 (or the rate runs down to zero).
+double lm_axis_ticks(double rate, double steps, double accel) {
+    const double need = std::fabs(steps) * kEbbRateOne;
+    if (need == 0) return 0;
+    if (accel == 0) return rate > 0 ? std::ceil(need / rate) : 0;
+    const double b = rate - accel / 2, disc = b * b + 2 * accel * need;
+    if (disc < 0) return rate > 0 ? std::ceil(rate / -accel) : 0;  // decelerates to a stop first
+    return std::max(0.0, std::ceil((-b + std::sqrt(disc)) / accel));
+}
+
+}  // namespace
+
+void estimate_ebb_times(PlotProgram& p, const motion::MachineProfile& m, const std::string& source) {
+    // Every command lasts what it tells the board: SM/XM their milliseconds, SP its delay (the
+    // profile's settle time when it has none), LM/LT/T3 their ticks; set-up and queries nothing.
+    p.planned_end_s.assign(p.lines.size(), 0.0);
+    p.untimed = 0;
+    double t = 0;
+    std::vector<std::optional<double>> a;
+    for (std::size_t i = 0; i < p.lines.size(); ++i) {
+        const std::string name = ebb_fields(p.lines[i], a);
+        auto field = [&](std::size_t k, const char* what) {
+            if (k < a.size() && a[k]) return *a[k];
+            throw InputError(source + ": command " + std::to_string(i + 1) + " '" + p.lines[i] + "': " + what +
+                             (k < a.size() ? " is not a whole number" : " is missing"));
+        };
+        auto optional = [&](std::size_t k) { return k < a.size() && a[k] ? *a[k] : 0.0; };
+        if (name == "SM" || name == "XM") {
+            t += std::max(0.0, field(0, "the duration (ms)")) * 1e-3;
+        } else if (name == "SP") {
+            const bool up = field(0, "the pen state") != 0;
+            t += a.size() > 1 ? std::max(0.0, field(1, "the delay (ms)")) * 1e-3 : up ? m.pen.lift_s : m.pen.lower_s;
+        } else if (name == "LM") {
+            const double n = std::max(lm_axis_ticks(field(0, "rate 1"), field(1, "steps 1"), optional(2)),
+                                      lm_axis_ticks(field(3, "rate 2"), field(4, "steps 2"), optional(5)));
+            t += n * kEbbTick;
+        } else if (name == "LT" || name == "T3") {
+            t += std::max(0.0, field(0, "the intervals")) * kEbbTick;
+        } else if (name == "HM" || name == "L3") {
+            ++p.untimed;  // their time depends on where the motors are, or on a third-order integration
+        }
+        p.planned_end_s[i] = t;
+    }
+    p.estimated_s = t;
+}
+
+std::string file_protocol(const std::string& path) {
+    const std::string ext = extension_of(path);
+    if (ext == "gcode" || ext == "nc" || ext == "ngc" || ext == "g" || ext == "txt") return "grbl";
+    return ext == "ebb" ? "ebb" : "";
+}
+
+std::string machine_protocol(const motion::MachineProfile& m) {
+    return m.dialect == motion::Dialect::ebb ? "ebb" : m.dialect == motion::Dialect::setpoints ? "setpoints" : "grbl";
+}
+
+std::optional<std::string> gcode_compiled_for(std::string_view gcode) {
+    // Only the first line: a comment further down could be anyone's.
+    const std::string_view first = gcode.substr(0, gcode.find_first_of("\r\n"));
+    constexpr std::string_view mark = "; ductus ";
+    if (!first.starts_with(mark)) return std::nullopt;
+    const std::string_view rest = first.substr(mark.size());
+    const auto space = rest.find(" (");
+    if (space == std::string_view::npos || space == 0) return std::nullopt;
+    return std::string(rest.substr(0, space));
+}
+
 PlotProgram load_plot_program(const std::string& path, const motion::MachineProfile& m,
                               const motion::CompileOptions& compile_options) {
-    const std::string ext = extension_of(path);
     PlotProgram p;
-    if (ext == "gcode" || ext == "nc" || ext == "ngc" || ext == "g" || ext == "txt" || ext == "ebb") {
+    if (const std::string protocol = file_protocol(path); !protocol.empty()) {
         const std::string text = read_input(path);
-        p.protocol = ext == "ebb" ? "ebb" : "grbl";
+        p.protocol = protocol;
         std::string line;
         std::size_t lineno = 0;
         auto flush = [&] {
@@ -77,16 +176,19 @@ PlotProgram load_plot_program(const std::string& path, const motion::MachineProf
                 line.clear();
                 return;  // blank or comment-only: nothing for the device
             }
-            if (p.protocol == "ebb" && line.empty()) return;
+            if (p.protocol == "ebb" && line.empty()) return;  // blank line
             if (p.protocol == "grbl" && link::grbl_canonical_length_text(line).size() > 79) {
                 throw InputError(path + ":" + std::to_string(lineno) + ": line longer than GRBL's 79 characters");
             }
             p.lines.push_back(line);
             line.clear();
         };
-        for (const char ch : text) {
+        // Lines end in LF, CRLF or CR (older .ebb files); the link adds the ending the device wants.
+        for (std::size_t i = 0; i < text.size(); ++i) {
+            const char ch = text[i];
             if (ch == '\n' || ch == '\r') {
-                if (!line.empty() || ch == '\n') flush();
+                flush();
+                if (ch == '\r' && i + 1 < text.size() && text[i + 1] == '\n') ++i;
             } else {
                 line.push_back(ch);
             }
@@ -94,6 +196,7 @@ PlotProgram load_plot_program(const std::string& path, const motion::MachineProf
         if (!line.empty()) flush();
         if (p.lines.empty()) throw InputError(path + ": no commands");
         if (p.protocol == "grbl") estimate_gcode_times(p, m);
+        else estimate_ebb_times(p, m, path);
         return p;
     }
     // A drawing: compile it for the machine; every command then carries its planned time.
