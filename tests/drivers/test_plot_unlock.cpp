@@ -30,7 +30,7 @@ TEST_CASE("plot into a GRBL locked in Alarm: refused with a hint, then --unlock 
     }
 
     // Without consent nothing is sent: the welcome comes first, and the status report shows the lock.
-    const auto locked = test::run_ductus("plot " + gcode + " --port " + pty + " --json --no-progress", 30);
+    const auto locked = test::run_ductus("plot " + gcode + " --machine grbl-servo --port " + pty + " --json --no-progress", 30);
     INFO(locked.err);
     CHECK(locked.exit_code == 1);
     CHECK(locked.err.find("alarm state") != std::string::npos);
@@ -40,7 +40,7 @@ TEST_CASE("plot into a GRBL locked in Alarm: refused with a hint, then --unlock 
     CHECK(lj["lines_sent"] == 0);
     CHECK(lj["errors"] == 0);  // no error:9: no G-code went into the locked controller
 
-    const auto unlocked = test::run_ductus("plot " + gcode + " --port " + pty + " --unlock --json --no-progress", 60);
+    const auto unlocked = test::run_ductus("plot " + gcode + " --machine grbl-servo --port " + pty + " --unlock --json --no-progress", 60);
     INFO(unlocked.err);
     CHECK(unlocked.exit_code == 0);
     const auto uj = nlohmann::json::parse(unlocked.out);
@@ -49,7 +49,7 @@ TEST_CASE("plot into a GRBL locked in Alarm: refused with a hint, then --unlock 
     CHECK(uj["lines_sent"].get<std::size_t>() >= program.size());
 
     // --unlock on a controller that is not locked changes nothing.
-    const auto again = test::run_ductus("plot " + gcode + " --port " + pty + " --unlock --json --no-progress", 60);
+    const auto again = test::run_ductus("plot " + gcode + " --machine grbl-servo --port " + pty + " --unlock --json --no-progress", 60);
     INFO(again.err);
     CHECK(again.exit_code == 0);
 

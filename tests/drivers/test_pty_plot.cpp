@@ -145,7 +145,7 @@ TEST_CASE("ductus plot on the in-process simulator reports the JSON summary; err
     // Bad usage: exit 2.
     r = test::run_ductus("plot " + dir.file("missing.gcode") + " --port sim:grbl", 30);
     CHECK(r.exit_code == 2);
-    r = test::run_ductus("plot " + gcode + " --port sim:plotter", 30);
+    r = test::run_ductus("plot " + gcode + " --machine grbl-servo --port sim:plotter", 30);
     CHECK(r.exit_code == 2);
 }
 
