@@ -104,8 +104,10 @@ TEST_CASE("EBB fractional steps are carried: many tiny moves never drift", "[mot
             s2 += c.steps[1];
         }
     }
-    CHECK(s1 == std::llround((51.234 + 60.777) * 80) - std::llround(110.0 * 80));
-    CHECK(s2 == std::llround((51.234 - 60.777) * 80) - std::llround(-10.0 * 80));
+    // The AxiDraw's y runs down the page from its top edge (218 mm work area), the trace's up.
+    const double y0 = 218.0 - 60.0, y1 = 218.0 - 60.777;
+    CHECK(s1 == std::llround((51.234 + y1) * 80) - std::llround((50.0 + y0) * 80));
+    CHECK(s2 == std::llround((51.234 - y1) * 80) - std::llround((50.0 - y0) * 80));
 }
 
 TEST_CASE("set-points: fixed rate, joints map back to the plan, pen state with every point", "[motion][setpoints]") {

@@ -21,8 +21,12 @@ TEST_CASE("the envelope guard refuses out-of-area drawings for every machine", "
         o.layout.fit = Fit::none;
         const OutputFormat f = native_format(m);
         CHECK_THROWS_AS(compile(input, m, f, o), InputError);
-        CHECK_THROWS_WITH(compile(input, m, f, o), Contains("gesture 0") && Contains("t = ") && Contains(" mm") &&
-                                                       Contains("outside the work area") && Contains("--clip"));
+        // Refused by its bounds (placement: sizes and options) or, for arms whose reach is not the
+        // rectangle, by the first sample out of reach.
+        CHECK_THROWS_WITH(compile(input, m, f, o),
+                          ((Contains("does not fit machine '" + name + "'") && Contains("spans x")) ||
+                           (Contains("gesture 0") && Contains("t = ") && Contains("outside the work area"))) &&
+                              Contains(" mm") && Contains("--clip"));
         // --fit page places the same drawing inside
         CompileOptions page;
         CHECK_NOTHROW(compile(input, m, f, page));

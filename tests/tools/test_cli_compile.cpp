@@ -34,12 +34,13 @@ void write_moved_example(const std::string& path, Vec2 by) {
 TEST_CASE("ductus machines lists the presets", "[cli][machines]") {
     const auto r = run_ductus("machines");
     REQUIRE(r.exit_code == 0);
-    for (const char* name : {"axidraw", "axidraw-a3", "grbl-servo", "grbl-z", "marlin-polargraph", "scara", "fivebar"})
+    for (const char* name : {"axidraw", "axidraw-a3", "axidraw-xlx", "axidraw-minikit", "axidraw-a2", "axidraw-a1", "axidraw-b6",
+                             "grbl-servo", "grbl-z", "marlin-polargraph", "scara", "fivebar"})
         CHECK_THAT(r.out, Contains(name));
     const auto j = run_ductus("machines --json");
     REQUIRE(j.exit_code == 0);
     const auto list = nlohmann::json::parse(j.out);
-    CHECK(list.size() == 7);
+    CHECK(list.size() == 12);
     CHECK(list[0].contains("dialect"));
     const auto show = run_ductus("machines --show axidraw");
     REQUIRE(show.exit_code == 0);
@@ -98,7 +99,7 @@ TEST_CASE("the work-area guard refuses before writing anything, --clip opts out"
     const auto r = run_ductus("compile " + kLoops + " --machine grbl-servo --fit none -o " + dir.file("out.gcode") +
                               " --report " + dir.file("r.json"));
     CHECK(r.exit_code == 2);
-    CHECK_THAT(r.err, Contains("gesture 1") && Contains("outside the work area") && Contains("grbl-servo"));
+    CHECK_THAT(r.err, Contains("does not fit machine 'grbl-servo'") && Contains("spans x") && Contains("--clip"));
     CHECK_FALSE(std::filesystem::exists(dir.file("out.gcode")));
     CHECK_FALSE(std::filesystem::exists(dir.file("r.json")));
     const auto c = run_ductus("compile " + kLoops + " --machine grbl-servo --fit none --clip -o " + dir.file("out.gcode") +

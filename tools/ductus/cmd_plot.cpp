@@ -58,6 +58,7 @@ struct PlotOptions {
     double timeout_s = 5.0;
     double connect_timeout_s = 10.0;
     LayoutFlags layout;
+    GeometryFlags geometry;
 };
 
 std::vector<std::string> settings_warnings(const motion::MachineProfile& m, const link::GrblSettings& s) {
@@ -211,7 +212,7 @@ void run_plot(const PlotOptions& o) {
         // Load before connecting, so a program that cannot be plotted is refused with nothing touched
         // (--adopt-settings plans with the firmware's limits: it loads once they are read).
         if (!adopt) {
-            program = load_plot_program(o.input, m, o.layout.options());
+            program = load_plot_program(o.input, m, o.layout, o.geometry);
             journal_path = choose_journal(o, program);
         }
     }
@@ -246,7 +247,7 @@ void run_plot(const PlotOptions& o) {
         m.gcode.acceleration = std::min(m.actuators[0].acceleration, m.actuators[1].acceleration);
         m.gcode.junction_deviation = get(11, m.gcode.junction_deviation);
         std::cerr << "ductus: adopted the firmware's limits ($110/$111 rate, $120/$121 acceleration, $11 junction deviation)\n";
-        program = load_plot_program(o.input, m, o.layout.options());
+        program = load_plot_program(o.input, m, o.layout, o.geometry);
         journal_path = choose_journal(o, program);
     }
     if (program.untimed > 0) {
@@ -407,6 +408,7 @@ void setup_plot(CLI::App& root) {
     cmd->add_option("--wait-for-device", o->wait_for_device, "Wait up to this many seconds for the device to be plugged in")->check(CLI::NonNegativeNumber);
     cmd->add_flag("--no-progress", o->no_progress, "No progress bar");
     add_layout_flags(cmd, o->layout);
+    add_geometry_flags(cmd, o->geometry);
     cmd->add_flag("--json", o->json, "Print a JSON summary (lines_sent, ok, errors, alarms, duration_s, estimated_s)");
     cmd->callback([o] { run_plot(*o); });
 }

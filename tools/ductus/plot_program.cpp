@@ -161,8 +161,8 @@ std::optional<std::string> gcode_compiled_for(std::string_view gcode) {
     return std::string(rest.substr(0, space));
 }
 
-PlotProgram load_plot_program(const std::string& path, const motion::MachineProfile& m,
-                              const motion::CompileOptions& compile_options) {
+PlotProgram load_plot_program(const std::string& path, const motion::MachineProfile& m, const LayoutFlags& layout,
+                              const GeometryFlags& geometry) {
     PlotProgram p;
     if (const std::string protocol = file_protocol(path); !protocol.empty()) {
         const std::string text = read_input(path);
@@ -200,9 +200,8 @@ PlotProgram load_plot_program(const std::string& path, const motion::MachineProf
         return p;
     }
     // A drawing: compile it for the machine; every command then carries its planned time.
-    const Trajectory input = load_timed_input(path, 1000.0);
     const motion::OutputFormat format = motion::native_format(m);
-    const motion::Program program = motion::compile(input, m, format, compile_options);
+    const motion::Program program = compile_input(path, m, format, layout, geometry, 1000.0).program;
     p.protocol = format == motion::OutputFormat::ebb ? "ebb" : format == motion::OutputFormat::setpoints ? "setpoints" : "grbl";
     for (const auto& c : program.commands) {
         const double end = c.start_s + c.duration_s;

@@ -9,6 +9,7 @@
 
 #include "ductus/motion/compile.hpp"
 #include "ductus/motion/machine.hpp"
+#include "motion_cli.hpp"
 
 namespace ductus::cli {
 
@@ -32,8 +33,8 @@ std::optional<std::string> gcode_compiled_for(std::string_view gcode);
 
 /// G-code (.gcode .nc .ngc .g .txt) or EBB (.ebb) as written by `ductus compile`, or any drawing
 /// (compiled for the machine first; set-points for arms).
-PlotProgram load_plot_program(const std::string& path, const motion::MachineProfile& m,
-                              const motion::CompileOptions& compile_options = {});
+PlotProgram load_plot_program(const std::string& path, const motion::MachineProfile& m, const LayoutFlags& layout = {},
+                              const GeometryFlags& geometry = {});
 
 /// Planned end times for an EBB command file: each command's own duration (SM/XM ms, SP delay or
 /// the profile's lift/lower time, LM/LT/T3 ticks); HM and L3 are counted in `untimed`.
