@@ -2,6 +2,7 @@
 #include "ductus/planner/reconstruct.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -107,10 +108,230 @@ Segmentation segment(const std::vector<Vec2>& p, const std::vector<double>& shar
     return out;
 }
 
+/// One stroke's fit: key points (indices into the resampled input), each segment's input arc angle
+/// and the gesture built from them.
+struct Fit {
+    std::vector<std::size_t> keys;
+    std::vector<double> thetas;
+    Gesture gesture;
+    std::size_t iterations = 0;  ///< refinement rounds of the last refinement
+    double key_point_rms = 0.0;
+};
+
+/// (v) Moves the targets until the output key points sit on the input key points (and, optionally,
+/// corrects each θ by how much the output's arc between them differs from the input's). Starts from
+/// fit.gesture; keeps the best gesture seen. `threshold` is the key-point MSE that is good enough.
+void refine_targets(Fit& fit, const std::vector<Vec2>& p, double threshold, const ReconstructOptions& o) {
+    const std::size_t m = fit.thetas.size();
+    Gesture& g = fit.gesture;
+    std::vector<Vec2> wanted;
+    wanted.reserve(m + 1);
+    for (const std::size_t k : fit.keys) wanted.push_back(p[k]);
+    Gesture best = g;
+    double best_score = std::numeric_limits<double>::infinity();
+    std::size_t worse = 0;
+    std::vector<Vec2> at(m + 1);
+    constexpr std::size_t kArcSamples = 9;  // output samples per segment for its arc fit
+    std::vector<double> arc_times(m * kArcSamples);
+    std::vector<Vec2> arc_pos(arc_times.size()), arc_vel(arc_times.size());
+    std::vector<double> theta_error(m, 0.0);
+    for (std::size_t it = 0;; ++it) {
+        const GestureMotion motion(g);
+        const std::vector<double> times = motion.key_point_times();
+        for (std::size_t i = 0; i <= m; ++i) at[i] = motion.position(times[i]);
+        double mse = 0.0;
+        for (std::size_t i = 0; i <= m; ++i) {
+            const Vec2 e = wanted[i] - at[i];
+            mse += dot(e, e);
+        }
+        mse /= static_cast<double>(m + 1);
+        double worst_theta = 0.0;
+        if (o.refine_theta) {
+            for (std::size_t i = 0; i < m; ++i)
+                for (std::size_t j = 0; j < kArcSamples; ++j)
+                    arc_times[i * kArcSamples + j] = times[i] + (times[i + 1] - times[i]) * static_cast<double>(j) / (kArcSamples - 1);
+            motion.evaluate(arc_times, arc_pos, arc_vel);
+            for (std::size_t i = 0; i < m; ++i) {
+                const recon::ArcFit out = recon::fit_arc(std::span<const Vec2>(arc_pos).subspan(i * kArcSamples, kArcSamples));
+                theta_error[i] = fit.thetas[i] - out.theta;
+                worst_theta = std::max(worst_theta, std::abs(theta_error[i]));
+            }
+        }
+        // One score for both errors: key points in diagonals², angles in (tolerance units)² × threshold.
+        const double angle_term = o.refine_theta ? std::pow(worst_theta / o.refine_theta_tolerance, 2) * threshold : 0.0;
+        const double score = mse + angle_term;
+        if (score < best_score) {
+            best_score = score;
+            best = g;
+            fit.iterations = it;
+            fit.key_point_rms = std::sqrt(mse);
+            worse = 0;
+        } else if (++worse >= 3) {
+            break;  // diverging: keep the best plan seen
+        }
+        const bool done = mse < threshold && (!o.refine_theta || worst_theta < o.refine_theta_tolerance);
+        if (done || it >= o.refine_iterations) break;
+        for (std::size_t i = 0; i <= m; ++i) g.targets[i] += wanted[i] - at[i];
+        if (o.refine_theta)
+            for (std::size_t i = 0; i < m; ++i) {
+                // Bounded around the fitted angle: on short, heavily overlapped strokes the output's
+                // arc is ill-defined and an unbounded correction would curl the stroke into a loop.
+                const double lo = fit.thetas[i] - o.refine_theta_range;
+                const double hi = fit.thetas[i] + o.refine_theta_range;
+                g.strokes[i].theta = std::clamp(std::clamp(g.strokes[i].theta + theta_error[i], lo, hi), -kThetaLimit, kThetaLimit);
+            }
+    }
+    g = std::move(best);
+}
+
+/// The input of one stroke as the deviation sees it: the polyline densified to the resampling step
+/// (every input point kept), with the arc length at each of its points.
+struct DenseInput {
+    std::vector<Vec2> points;
+    std::vector<double> arc;  ///< arc length at points[i]
+};
+
+DenseInput dense_input(const std::vector<Vec2>& input, double step) {
+    DenseInput d;
+    d.points = recon::densify(input, step);
+    d.arc.resize(d.points.size(), 0.0);
+    for (std::size_t i = 1; i < d.points.size(); ++i) d.arc[i] = d.arc[i - 1] + distance(d.points[i - 1], d.points[i]);
+    return d;
+}
+
+/// Arc length along the input of pooled distance j (path vertices first, then input points): for a
+/// path vertex, that of the input point nearest to it.
+double arc_of_distance(std::size_t j, std::size_t path_size, const DenseInput& in, const recon::PolylineDistance& to_input,
+                       const std::vector<Vec2>& path) {
+    if (j >= path_size) return in.arc[j - path_size];
+    const recon::PolylineDistance::Nearest hit = to_input.nearest(path[j]);
+    const std::size_t next = std::min(hit.segment + 1, in.arc.size() - 1);
+    return in.arc[hit.segment] + hit.fraction * (in.arc[next] - in.arc[hit.segment]);
+}
+
+using Clock = std::chrono::steady_clock;
+
+/// Tolerance refinement: while the stroke's deviation exceeds o.tolerance, every segment holding a
+/// point out of tolerance gets a key point at its worst point (split and re-fit), or, when that
+/// point sits on a key point (a corner the overlap rounds off), the stroke starting there gets a
+/// larger Δt (less overlap, sharper corner). Returns the best fit seen and its path and deviation.
+void meet_tolerance(Fit& fit, std::vector<Vec2>& path, recon::PathDeviation& dev, const std::vector<Vec2>& p,
+                    const DenseInput& in, double diagonal, std::size_t input_points, Clock::time_point deadline,
+                    const ReconstructOptions& o, GestureReconstruction& report) {
+    const std::size_t n = p.size();
+    const double step = in.arc.back() / static_cast<double>(n - 1);
+    const std::size_t original = fit.thetas.size();
+    const auto by_factor = static_cast<std::size_t>(o.tolerance_stroke_factor * static_cast<double>(original));
+    const std::size_t max_strokes = std::max({original, by_factor, input_points / 2});
+    // Tolerance splits may come closer than the detector's min_segment_samples: that is their point.
+    const std::size_t gap = std::max<std::size_t>(2, o.min_segment_samples / 4);
+    // Key points must land well within the tolerance too (the default threshold allows 1e-3 × the
+    // diagonal, which is how far a straight stroke's asymptotic end falls short).
+    const double threshold = std::min(o.refine_mse * diagonal * diagonal, std::pow(0.25 * o.tolerance, 2));
+    Fit best = fit;
+    std::vector<Vec2> best_path = path;
+    recon::PathDeviation best_dev = dev;
+    std::size_t stale = 0;
+    // Refines a changed fit, measures it and keeps it if it is the best so far; false after four
+    // attempts in a row without a smaller maximum.
+    auto attempt = [&](Fit next) {
+        ++report.tolerance_rounds;
+        refine_targets(next, p, threshold, o);
+        fit = std::move(next);
+        path = trajectory_by_arc_length(GestureMotion(fit.gesture), n);
+        dev = recon::path_deviation(in.points, path);
+        if (dev.max < best_dev.max) {
+            best = fit;
+            best_path = path;
+            best_dev = dev;
+            stale = 0;
+        } else if (++stale >= 4) {
+            return false;
+        }
+        return true;
+    };
+    // First the same key points, refined to the tighter threshold: that alone fixes ends that fall short.
+    if (threshold < o.refine_mse * diagonal * diagonal) attempt(fit);
+    for (std::size_t round = 0; round < o.tolerance_rounds && best_dev.max > o.tolerance; ++round) {
+        if (Clock::now() > deadline) {
+            report.tolerance_timed_out = true;
+            break;
+        }
+        // The worst out-of-tolerance sample of every segment, as an index into p.
+        const std::size_t m = fit.thetas.size();
+        std::vector<double> worst(m, 0.0);
+        std::vector<std::size_t> where(m, 0);
+        const recon::PolylineDistance to_input(in.points);
+        for (std::size_t j = 0; j < dev.distances.size(); ++j) {
+            if (dev.distances[j] <= o.tolerance) continue;
+            const double s = arc_of_distance(j, path.size(), in, to_input, path);
+            const auto k = static_cast<std::size_t>(std::clamp(std::round(s / step), 0.0, static_cast<double>(n - 1)));
+            const auto seg = static_cast<std::size_t>(std::upper_bound(fit.keys.begin(), fit.keys.end(), k) - fit.keys.begin());
+            const std::size_t i = std::clamp<std::size_t>(seg, 1, m) - 1;  // segment keys[i]..keys[i+1]
+            if (dev.distances[j] > worst[i]) {
+                worst[i] = dev.distances[j];
+                where[i] = k;
+            }
+        }
+        Fit next = fit;
+        bool changed = false;
+        // From the last segment back so earlier indices stay valid while inserting.
+        for (std::size_t i = m; i-- > 0;) {
+            if (!(worst[i] > 0.0)) continue;
+            const std::size_t a = fit.keys[i];
+            const std::size_t b = fit.keys[i + 1];
+            std::size_t k = where[i];
+            const bool room = next.thetas.size() < max_strokes;
+            if (room && (k < a + gap || k + gap > b) && b - a >= 2 * gap) {
+                // Near a key point: first sharpen that corner; once Δt is at its cap, split beside it.
+                const std::size_t key = k < a + gap ? i : i + 1;
+                if (key > 0 && key < m && next.gesture.strokes[key].dt < o.tolerance_dt_max) {
+                    next.gesture.strokes[key].dt = std::min(o.tolerance_dt_max, next.gesture.strokes[key].dt + 0.25);
+                    changed = true;
+                    continue;
+                }
+                k = k < a + gap ? a + gap : b - gap;
+            }
+            if (!room || k < a + gap || k + gap > b) continue;
+            // Split segment i at k: two arcs, a new target at the input point, Δt from the corner there.
+            const auto span = std::span<const Vec2>(p);
+            const double first = std::clamp(recon::fit_arc(span.subspan(a, k - a + 1)).theta, -kThetaLimit, kThetaLimit);
+            const double second = std::clamp(recon::fit_arc(span.subspan(k, b - k + 1)).theta, -kThetaLimit, kThetaLimit);
+            const Vec2 in_dir = p[k] - p[k - gap];
+            const Vec2 out_dir = p[k + gap] - p[k];
+            const double turn = std::abs(std::atan2(cross(in_dir, out_dir), dot(in_dir, out_dir)));
+            const double lambda = std::clamp(turn / (std::numbers::pi / 2.0), 0.0, 1.0);
+            next.thetas[i] = first;
+            next.thetas.insert(next.thetas.begin() + static_cast<std::ptrdiff_t>(i) + 1, second);
+            next.keys.insert(next.keys.begin() + static_cast<std::ptrdiff_t>(i) + 1, k);
+            next.gesture.strokes[i].theta = first;
+            next.gesture.strokes.insert(next.gesture.strokes.begin() + static_cast<std::ptrdiff_t>(i) + 1,
+                                        StrokeParams{o.dt_min + (o.dt_max - o.dt_min) * lambda, second, o.T, o.Ac});
+            next.gesture.targets.insert(next.gesture.targets.begin() + static_cast<std::ptrdiff_t>(i) + 1, p[k]);
+            changed = true;
+        }
+        if (!changed) break;  // nothing left to try: no room for strokes, or segments too short to split
+        if (!attempt(std::move(next))) break;  // four rounds without progress: keep the best seen
+    }
+    fit = std::move(best);
+    path = std::move(best_path);
+    dev = std::move(best_dev);
+}
+
 StrokeResult reconstruct_stroke(const std::vector<Vec2>& input, double spacing, const std::vector<double>& kernel,
-                                const std::vector<double>& fine_kernel, double dot_length, const ReconstructOptions& o) {
+                                const std::vector<double>& fine_kernel, double dot_length, Clock::time_point deadline,
+                                const ReconstructOptions& o, std::vector<double>& distances) {
     const double length = recon::polyline_length(input);
-    if (!(length > 0.0)) return dot_gesture(input.front(), dot_length, o);
+    if (!(length > 0.0)) {
+        StrokeResult r = dot_gesture(input.front(), dot_length, o);
+        const std::vector<Vec2> path = trajectory_by_arc_length(GestureMotion(r.gesture), 16);
+        recon::PathDeviation dev = recon::path_deviation(input, path);
+        r.report.max_deviation = dev.max;
+        r.report.p99_deviation = dev.p99;
+        r.report.tolerance_met = o.tolerance <= 0.0 || dev.max <= o.tolerance;
+        distances.insert(distances.end(), dev.distances.begin(), dev.distances.end());
+        return r;
+    }
     Bounds box;
     for (const Vec2 q : input) box.add(q);
     const double diagonal = std::max(box.diagonal(), 1e-300);
@@ -139,7 +360,10 @@ StrokeResult reconstruct_stroke(const std::vector<Vec2>& input, double spacing, 
     const double spread_max = o.sharp_spread_ratio * spread0;
     const std::vector<double> spreads =
         recon::em_peak_spreads(sharp, interior, spread0, 2.0 * spread_max, o.em_iterations, o.em_tolerance);
-    Gesture& g = r.gesture;
+    Fit fit;
+    fit.keys = seg.keys;
+    fit.thetas = seg.thetas;
+    Gesture& g = fit.gesture;
     g.targets.reserve(m + 1);
     for (const std::size_t k : seg.keys) g.targets.push_back(p[k]);
     for (std::size_t i = 0; i < m; ++i) {
@@ -151,69 +375,29 @@ StrokeResult reconstruct_stroke(const std::vector<Vec2>& input, double spacing, 
         g.strokes.push_back({dt, seg.thetas[i], o.T, o.Ac});
     }
 
-    // (v) Move the targets until the output key points sit on the input key points (and, optionally,
-    // correct each θ by how much the output's arc between them differs from the input's).
-    std::vector<Vec2> wanted;
-    for (const std::size_t k : seg.keys) wanted.push_back(p[k]);
-    r.report.key_points = wanted;
-    const double threshold = o.refine_mse * diagonal * diagonal;
-    Gesture best = g;
-    double best_score = std::numeric_limits<double>::infinity();
-    std::size_t worse = 0;
-    std::vector<Vec2> at(m + 1);
-    constexpr std::size_t kArcSamples = 9;  // output samples per segment for its arc fit
-    std::vector<double> arc_times(m * kArcSamples);
-    std::vector<Vec2> arc_pos(arc_times.size()), arc_vel(arc_times.size());
-    std::vector<double> theta_error(m, 0.0);
-    for (std::size_t it = 0;; ++it) {
-        const GestureMotion motion(g);
-        const std::vector<double> times = motion.key_point_times();
-        for (std::size_t i = 0; i <= m; ++i) at[i] = motion.position(times[i]);
-        double mse = 0.0;
-        for (std::size_t i = 0; i <= m; ++i) {
-            const Vec2 e = wanted[i] - at[i];
-            mse += dot(e, e);
-        }
-        mse /= static_cast<double>(m + 1);
-        double worst_theta = 0.0;
-        if (o.refine_theta) {
-            for (std::size_t i = 0; i < m; ++i)
-                for (std::size_t j = 0; j < kArcSamples; ++j)
-                    arc_times[i * kArcSamples + j] = times[i] + (times[i + 1] - times[i]) * static_cast<double>(j) / (kArcSamples - 1);
-            motion.evaluate(arc_times, arc_pos, arc_vel);
-            for (std::size_t i = 0; i < m; ++i) {
-                const recon::ArcFit out = recon::fit_arc(std::span<const Vec2>(arc_pos).subspan(i * kArcSamples, kArcSamples));
-                theta_error[i] = seg.thetas[i] - out.theta;
-                worst_theta = std::max(worst_theta, std::abs(theta_error[i]));
-            }
-        }
-        // One score for both errors: key points in diagonals², angles in (tolerance units)² × threshold.
-        const double angle_term = o.refine_theta ? std::pow(worst_theta / o.refine_theta_tolerance, 2) * threshold : 0.0;
-        const double score = mse + angle_term;
-        if (score < best_score) {
-            best_score = score;
-            best = g;
-            r.report.iterations = it;
-            r.report.key_point_rms = std::sqrt(mse);
-            worse = 0;
-        } else if (++worse >= 3) {
-            break;  // diverging: keep the best plan seen
-        }
-        const bool done = mse < threshold && (!o.refine_theta || worst_theta < o.refine_theta_tolerance);
-        if (done || it >= o.refine_iterations) break;
-        for (std::size_t i = 0; i <= m; ++i) g.targets[i] += wanted[i] - at[i];
-        if (o.refine_theta)
-            for (std::size_t i = 0; i < m; ++i) {
-                // Bounded around the fitted angle: on short, heavily overlapped strokes the output's
-                // arc is ill-defined and an unbounded correction would curl the stroke into a loop.
-                const double lo = seg.thetas[i] - o.refine_theta_range;
-                const double hi = seg.thetas[i] + o.refine_theta_range;
-                g.strokes[i].theta = std::clamp(std::clamp(g.strokes[i].theta + theta_error[i], lo, hi), -kThetaLimit, kThetaLimit);
-            }
-    }
-    r.gesture = std::move(best);
-    r.report.strokes = m;
-    r.report.reconstructed = trajectory_by_arc_length(GestureMotion(r.gesture), p.size());
+    // (v) Target (and θ) refinement.
+    refine_targets(fit, p, o.refine_mse * diagonal * diagonal, o);
+    std::vector<Vec2> path = trajectory_by_arc_length(GestureMotion(fit.gesture), p.size());
+
+    // Deviation from the input (always), then refinement towards the tolerance (when one is set).
+    const DenseInput in = dense_input(input, length / static_cast<double>(count - 1));
+    recon::PathDeviation dev = recon::path_deviation(in.points, path);
+    r.report.initial_max_deviation = dev.max;
+    if (o.tolerance > 0.0 && dev.max > o.tolerance)
+        meet_tolerance(fit, path, dev, p, in, diagonal, input.size(), deadline, o, r.report);
+
+    r.report.key_points.reserve(fit.keys.size());
+    for (const std::size_t k : fit.keys) r.report.key_points.push_back(p[k]);
+    r.report.iterations = fit.iterations;
+    r.report.key_point_rms = fit.key_point_rms;
+    r.report.strokes = fit.thetas.size();
+    r.report.added_strokes = fit.thetas.size() - m;
+    r.report.max_deviation = dev.max;
+    r.report.p99_deviation = dev.p99;
+    r.report.tolerance_met = o.tolerance <= 0.0 || dev.max <= o.tolerance;
+    r.report.reconstructed = std::move(path);
+    r.gesture = std::move(fit.gesture);
+    distances.insert(distances.end(), dev.distances.begin(), dev.distances.end());
     return r;
 }
 
@@ -251,6 +435,12 @@ void validate(const ReconstructOptions& o) {
     positive(o.T, "T");
     if (!(o.Ac > 0.0 && o.Ac < 1.0)) throw InputError("reconstruction option 'Ac' must lie in (0, 1)");
     positive(o.dot_length, "dot_length");
+    if (!std::isfinite(o.tolerance) || o.tolerance < 0.0)
+        throw InputError("reconstruction option 'tolerance' must be a finite number >= 0 (0: no tolerance)");
+    positive(o.tolerance_stroke_factor, "tolerance_stroke_factor");
+    positive(o.tolerance_time_limit, "tolerance_time_limit");
+    if (!std::isfinite(o.tolerance_dt_max) || o.tolerance_dt_max < o.dt_max)
+        throw InputError("reconstruction option 'tolerance_dt_max' must be a finite number >= dt_max");
 }
 
 ReconstructionResult reconstruct(const Trace& trace, const ReconstructOptions& o) {
@@ -275,6 +465,9 @@ ReconstructionResult reconstruct(const Trace& trace, const ReconstructOptions& o
     const std::vector<double> fine_kernel = recon::hann_kernel(std::max<std::size_t>(o.hann_window / 4, 1));
 
     ReconstructionResult result;
+    result.tolerance = o.tolerance;
+    std::vector<double> distances;  // every gesture's pooled deviations, for the overall 99th percentile
+    const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(o.tolerance_time_limit));
     double signal = 0.0;
     double noise = 0.0;
     Vec2 mean{};
@@ -284,7 +477,7 @@ ReconstructionResult reconstruct(const Trace& trace, const ReconstructOptions& o
         for (const Vec2 q : strokes[s]) box.add(q);
         double spacing = o.spacing;
         if (spacing <= 0.0) spacing = std::max(box.diagonal() / o.samples_per_diagonal, trace_diag / o.max_samples_per_trace_diagonal);
-        StrokeResult r = reconstruct_stroke(strokes[s], spacing, kernel, fine_kernel, dot_length, o);
+        StrokeResult r = reconstruct_stroke(strokes[s], spacing, kernel, fine_kernel, dot_length, deadline, o, distances);
         GestureReconstruction& rep = r.report;
         if (!rep.dot) {
             Vec2 m{};
@@ -306,6 +499,10 @@ ReconstructionResult reconstruct(const Trace& trace, const ReconstructOptions& o
         result.iterations += rep.iterations;
         result.max_iterations = std::max(result.max_iterations, rep.iterations);
         result.strokes += rep.strokes;
+        result.added_strokes += rep.added_strokes;
+        result.max_deviation = std::max(result.max_deviation, rep.max_deviation);
+        result.initial_max_deviation = std::max(result.initial_max_deviation, rep.initial_max_deviation);
+        result.tolerance_met = result.tolerance_met && rep.tolerance_met;
         result.plan.gestures.push_back(std::move(r.gesture));
         result.gestures.push_back(std::move(rep));
     }
@@ -317,6 +514,7 @@ ReconstructionResult reconstruct(const Trace& trace, const ReconstructOptions& o
         }
     }
     result.snr_t_db = snr_db(signal, noise);
+    result.p99_deviation = recon::quantile_of(distances, 0.99);
     validate(result.plan);
     return result;
 }

@@ -1,4 +1,4 @@
-// ductus reconstruct IN -o PLAN.json [--svg PREVIEW.svg] [--json]: a drawing becomes a ΣΛ plan.
+// ductus reconstruct IN -o PLAN.json [--svg PREVIEW.svg] [--json] [--tolerance D]: a drawing becomes a ΣΛ plan.
 #include <iostream>
 #include <memory>
 
@@ -47,7 +47,7 @@ void setup_reconstruct(CLI::App& root) {
     cmd->add_option("input", opts->input, "Drawing or plan ('-' for stdin)")->required();
     cmd->add_option("-o,--output", opts->output, "Plan JSON to write ('-' for stdout)")->required();
     cmd->add_option("--svg", opts->svg, "Also write a preview: input, reconstruction, targets, key points");
-    cmd->add_flag("--json", opts->json, "Print {snr_t_db, iterations, strokes, gestures:[…]} on stdout");
+    cmd->add_flag("--json", opts->json, "Print {snr_t_db, iterations, strokes, input_deviation_mm, tolerance_met, gestures:[…]} on stdout");
     cmd->add_option("--samples-per-diagonal", p.samples_per_diagonal, "Resampling density per stroke bounding-box diagonal")
         ->capture_default_str()->check(CLI::PositiveNumber);
     cmd->add_option("--spacing", p.spacing, "Absolute resampling spacing in input units (0: from the bounding box)")
@@ -62,6 +62,10 @@ void setup_reconstruct(CLI::App& root) {
         ->check(CLI::PositiveNumber);
     cmd->add_option("--max-arc-deviation", p.max_arc_deviation, "Split a segment whose arc misses its samples by more (× diagonal)")
         ->capture_default_str()->check(CLI::PositiveNumber);
+    cmd->add_option("--tolerance", p.tolerance,
+                    "Refine until the plotted path stays within this distance of the drawing, both ways, in the "
+                    "drawing's own units (0: no refinement; the deviation is reported either way)")
+        ->capture_default_str()->check(CLI::NonNegativeNumber);
     cmd->add_option("--T", p.T, "Duration of every stroke, s")->capture_default_str()->check(CLI::PositiveNumber);
     cmd->add_option("--Ac", p.Ac, "Asymmetry of every stroke, (0, 1)")->capture_default_str();
     cmd->callback([opts] { run_reconstruct(*opts); });

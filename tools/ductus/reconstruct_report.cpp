@@ -17,17 +17,33 @@ nlohmann::json reconstruction_summary(const ReconstructionResult& r) {
     nlohmann::json gestures = nlohmann::json::array();
     for (const GestureReconstruction& g : r.gestures) {
         gestures.push_back({{"snr_t_db", number_or_null(g.snr_t_db)}, {"iterations", g.iterations}, {"strokes", g.strokes},
-                            {"key_point_rms", g.key_point_rms}, {"dot", g.dot}});
+                            {"key_point_rms", g.key_point_rms}, {"dot", g.dot}, {"max_deviation", g.max_deviation},
+                            {"p99_deviation", g.p99_deviation}, {"added_strokes", g.added_strokes},
+                            {"tolerance_met", g.tolerance_met}});
     }
+    // Deviations are in the drawing's own units (millimetres for every reader that knows its scale).
+    const bool asked = r.tolerance > 0.0;
     return {{"snr_t_db", number_or_null(r.snr_t_db)}, {"iterations", r.iterations}, {"max_iterations", r.max_iterations},
-            {"strokes", r.strokes}, {"gesture_count", r.plan.gestures.size()}, {"gestures", std::move(gestures)}};
+            {"strokes", r.strokes}, {"added_strokes", r.added_strokes}, {"gesture_count", r.plan.gestures.size()},
+            {"input_deviation_mm", r.max_deviation}, {"input_deviation_p99_mm", r.p99_deviation},
+            {"tolerance_mm", asked ? nlohmann::json(r.tolerance) : nlohmann::json(nullptr)},
+            {"tolerance_met", asked ? nlohmann::json(r.tolerance_met) : nlohmann::json(nullptr)},
+            {"gestures", std::move(gestures)}};
 }
 
 std::string reconstruction_line(const ReconstructionResult& r) {
-    char line[200];
-    std::snprintf(line, sizeof line, "%zu gestures, %zu strokes, SNR_t %.1f dB, refinement <= %zu iterations per gesture (%zu in total)",
-                  r.plan.gestures.size(), r.strokes, r.snr_t_db, r.max_iterations, r.iterations);
-    return line;
+    char line[320];
+    std::snprintf(line, sizeof line,
+                  "%zu gestures, %zu strokes, SNR_t %.1f dB, refinement <= %zu iterations per gesture (%zu in total), "
+                  "deviation max %.4g p99 %.4g",
+                  r.plan.gestures.size(), r.strokes, r.snr_t_db, r.max_iterations, r.iterations, r.max_deviation, r.p99_deviation);
+    std::string out = line;
+    if (r.tolerance > 0.0) {
+        std::snprintf(line, sizeof line, ", tolerance %.4g %s (%zu strokes added)", r.tolerance, r.tolerance_met ? "met" : "NOT met",
+                      r.added_strokes);
+        out += line;
+    }
+    return out;
 }
 
 std::string reconstruction_preview(const Trace& input, const ReconstructionResult& result, const std::string& title) {

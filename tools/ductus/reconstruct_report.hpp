@@ -9,8 +9,10 @@
 
 namespace ductus::cli {
 
-/// {"snr_t_db", "iterations" (total), "max_iterations", "strokes" (total), "gestures": [{"snr_t_db",
-/// "iterations", "strokes"}…]}; a single-point gesture's SNR is null.
+/// {"snr_t_db", "iterations" (total), "max_iterations", "strokes" (total), "added_strokes",
+/// "input_deviation_mm", "input_deviation_p99_mm" (in the drawing's units), "tolerance_mm",
+/// "tolerance_met" (both null without a tolerance), "gestures": [{"snr_t_db", "iterations", "strokes",
+/// "max_deviation", "p99_deviation", …}…]}; a single-point gesture's SNR is null.
 nlohmann::json reconstruction_summary(const ReconstructionResult& result);
 
 /// One line for people: "12 gestures, 48 strokes, SNR_t 31.2 dB, refinement ≤ 3 iterations (total 20)".

@@ -70,6 +70,19 @@ struct ReconstructOptions {
     // A stroke whose points all coincide becomes a tiny straight gesture of this length × the trace's
     // diagonal (or this length in input units when the whole trace is a single point).
     double dot_length = 1e-4;
+
+    // Geometric tolerance, in the trace's own units: the largest distance allowed between the ΣΛ path
+    // and the input polyline, both ways. 0 (the default) turns tolerance refinement off; the
+    // deviation is measured either way. While a stroke exceeds it, key points are added where it is
+    // worst (and Δt raised at corners the overlap rounds off, up to `tolerance_dt_max`), at most
+    // `tolerance_rounds` rounds per stroke, up to max(`tolerance_stroke_factor` × the stroke's
+    // original ΣΛ strokes, its input points / 2) strokes, and within `tolerance_time_limit` seconds of
+    // wall time for the whole trace (strokes left when it runs out keep the plain reconstruction).
+    double tolerance = 0.0;
+    std::size_t tolerance_rounds = 40;
+    double tolerance_stroke_factor = 4.0;
+    double tolerance_dt_max = 1.0;
+    double tolerance_time_limit = 30.0;
 };
 
 /// What reconstruction measured for one input stroke / output gesture.
@@ -82,6 +95,16 @@ struct GestureReconstruction {
     std::vector<Vec2> resampled;      ///< the uniformly resampled input stroke
     std::vector<Vec2> reconstructed;  ///< the gesture's trajectory at the same arc-length fractions
     bool dot = false;                 ///< the stroke was a single point
+    // Deviation in the trace's units: distances of the ΣΛ path's samples (`reconstructed`) to the
+    // input polyline and of the input's points (every original point, plus points every resampling
+    // step) to the ΣΛ path, pooled.
+    double max_deviation = 0.0;          ///< the largest of them (two-sided, Hausdorff-like)
+    double p99_deviation = 0.0;          ///< their 99th percentile
+    double initial_max_deviation = 0.0;  ///< max_deviation before tolerance refinement
+    bool tolerance_met = true;           ///< max_deviation <= tolerance (always true without a tolerance)
+    std::size_t added_strokes = 0;       ///< strokes added by tolerance refinement
+    std::size_t tolerance_rounds = 0;    ///< tolerance refinement rounds run
+    bool tolerance_timed_out = false;    ///< refinement stopped at tolerance_time_limit
 };
 
 struct ReconstructionResult {
@@ -91,6 +114,12 @@ struct ReconstructionResult {
     std::size_t iterations = 0;                  ///< total refinement rounds
     std::size_t max_iterations = 0;              ///< the most any gesture needed
     std::size_t strokes = 0;                     ///< total ΣΛ strokes
+    double max_deviation = 0.0;                  ///< the largest gesture max_deviation (trace units)
+    double p99_deviation = 0.0;                  ///< 99th percentile of every gesture's pooled distances
+    double initial_max_deviation = 0.0;          ///< max_deviation before tolerance refinement
+    double tolerance = 0.0;                      ///< the tolerance asked for (options.tolerance)
+    bool tolerance_met = true;                   ///< every gesture met the tolerance
+    std::size_t added_strokes = 0;               ///< strokes added by tolerance refinement
 };
 
 /// Reconstructs every stroke. Throws InputError for an empty trace, a stroke without points, or a

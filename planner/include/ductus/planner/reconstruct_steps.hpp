@@ -53,4 +53,50 @@ std::vector<double> em_peak_spreads(std::span<const double> s, std::span<const s
                                     double initial_spread, double max_spread, std::size_t iterations,
                                     double tolerance);
 
+/// Exact distance from query points to a polyline, through a uniform grid of its segments (each
+/// segment is listed in every cell it passes through), so a query costs about the segments near it
+/// rather than all of them. A single point is a polyline of one degenerate segment.
+class PolylineDistance {
+public:
+    /// Throws std::invalid_argument for an empty polyline.
+    explicit PolylineDistance(std::span<const Vec2> polyline);
+
+    struct Nearest {
+        double distance = 0.0;
+        std::size_t segment = 0;  ///< index i of the segment (points i, i + 1) holding the nearest point
+        double fraction = 0.0;    ///< where on that segment, in [0, 1]
+    };
+    [[nodiscard]] Nearest nearest(Vec2 q) const;
+    [[nodiscard]] double distance(Vec2 q) const { return nearest(q).distance; }
+
+private:
+    std::vector<Vec2> points_;
+    Vec2 origin_{};
+    double cell_ = 1.0;
+    std::ptrdiff_t columns_ = 1;
+    std::ptrdiff_t rows_ = 1;
+    std::vector<std::size_t> cell_start_;  ///< CSR layout: segments of cell c are entries [start[c], start[c + 1])
+    std::vector<std::size_t> entries_;
+};
+
+/// Two-sided deviation between two polylines: the distance of every vertex of `path` to the polyline
+/// `input` and of every vertex of `input` to the polyline `path`, pooled.
+struct PathDeviation {
+    double max = 0.0;  ///< the largest pooled distance (a discrete symmetric Hausdorff distance)
+    double p99 = 0.0;  ///< 99th percentile (nearest rank) of the pooled distances
+    bool worst_on_path = false;  ///< the largest distance is that of a vertex of `path` (else of `input`)
+    std::size_t worst_vertex = 0;  ///< index of that vertex
+    std::size_t worst_input_segment = 0;  ///< the input segment nearest to it (or the vertex's own, on `input`)
+    double worst_input_fraction = 0.0;    ///< where on that segment
+    std::vector<double> distances;        ///< path vertices first, then input vertices
+};
+PathDeviation path_deviation(std::span<const Vec2> input, std::span<const Vec2> path);
+
+/// Nearest-rank quantile q ∈ [0, 1] of the values (0 when there are none); reorders them.
+double quantile_of(std::vector<double>& values, double q);
+
+/// The same polyline with points inserted so that no piece is longer than `spacing`; the original
+/// vertices are all kept.
+std::vector<Vec2> densify(std::span<const Vec2> points, double spacing);
+
 }  // namespace ductus::recon
