@@ -211,111 +211,194 @@ double arc_of_distance(std::size_t j, std::size_t path_size, const DenseInput& i
 
 using Clock = std::chrono::steady_clock;
 
-/// Tolerance refinement: while the stroke's deviation exceeds o.tolerance, every segment holding a
-/// point out of tolerance gets a key point at its worst point (split and re-fit), or, when that
-/// point sits on a key point (a corner the overlap rounds off), the stroke starting there gets a
-/// larger Δt (less overlap, sharper corner). Returns the best fit seen and its path and deviation.
-void meet_tolerance(Fit& fit, std::vector<Vec2>& path, recon::PathDeviation& dev, const std::vector<Vec2>& p,
-                    const DenseInput& in, double diagonal, std::size_t input_points, Clock::time_point deadline,
-                    const ReconstructOptions& o, GestureReconstruction& report) {
-    const std::size_t n = p.size();
-    const double step = in.arc.back() / static_cast<double>(n - 1);
-    const std::size_t original = fit.thetas.size();
-    const auto by_factor = static_cast<std::size_t>(o.tolerance_stroke_factor * static_cast<double>(original));
-    const std::size_t max_strokes = std::max({original, by_factor, input_points / 2});
-    // Tolerance splits may come closer than the detector's min_segment_samples: that is their point.
-    const std::size_t gap = std::max<std::size_t>(2, o.min_segment_samples / 4);
-    // Key points must land well within the tolerance too (the default threshold allows 1e-3 × the
-    // diagonal, which is how far a straight stroke's asymptotic end falls short).
-    const double threshold = std::min(o.refine_mse * diagonal * diagonal, std::pow(0.25 * o.tolerance, 2));
-    Fit best = fit;
-    std::vector<Vec2> best_path = path;
-    recon::PathDeviation best_dev = dev;
-    std::size_t stale = 0;
-    // Refines a changed fit, measures it and keeps it if it is the best so far; false after four
-    // attempts in a row without a smaller maximum.
-    auto attempt = [&](Fit next) {
-        ++report.tolerance_rounds;
-        refine_targets(next, p, threshold, o);
-        fit = std::move(next);
-        path = trajectory_by_arc_length(GestureMotion(fit.gesture), n);
-        dev = recon::path_deviation(in.points, path);
-        if (dev.max < best_dev.max) {
-            best = fit;
-            best_path = path;
-            best_dev = dev;
-            stale = 0;
-        } else if (++stale >= 4) {
-            return false;
-        }
-        return true;
-    };
-    // First the same key points, refined to the tighter threshold: that alone fixes ends that fall short.
-    if (threshold < o.refine_mse * diagonal * diagonal) attempt(fit);
-    for (std::size_t round = 0; round < o.tolerance_rounds && best_dev.max > o.tolerance; ++round) {
-        if (Clock::now() > deadline) {
-            report.tolerance_timed_out = true;
-            break;
-        }
-        // The worst out-of-tolerance sample of every segment, as an index into p.
-        const std::size_t m = fit.thetas.size();
-        std::vector<double> worst(m, 0.0);
-        std::vector<std::size_t> where(m, 0);
-        const recon::PolylineDistance to_input(in.points);
-        for (std::size_t j = 0; j < dev.distances.size(); ++j) {
-            if (dev.distances[j] <= o.tolerance) continue;
-            const double s = arc_of_distance(j, path.size(), in, to_input, path);
-            const auto k = static_cast<std::size_t>(std::clamp(std::round(s / step), 0.0, static_cast<double>(n - 1)));
-            const auto seg = static_cast<std::size_t>(std::upper_bound(fit.keys.begin(), fit.keys.end(), k) - fit.keys.begin());
-            const std::size_t i = std::clamp<std::size_t>(seg, 1, m) - 1;  // segment keys[i]..keys[i+1]
-            if (dev.distances[j] > worst[i]) {
-                worst[i] = dev.distances[j];
-                where[i] = k;
-            }
-        }
-        Fit next = fit;
+// The ΣΛ path is measured at this many times the resampled input's samples: at the input's own
+// spacing, the polyline cut the tip of a cusp by up to half a step, more than tight tolerances allow.
+constexpr std::size_t kDeviationOversampling = 4;
+
+/// One change to a fit, by sample index into the resampled input: split the segment holding
+/// `sample` there, or raise the Δt of the stroke starting at the key point `sample`.
+struct Edit {
+    bool split = true;
+    std::size_t sample = 0;
+    friend bool operator==(const Edit&, const Edit&) = default;
+};
+
+/// What tolerance refinement works with for one stroke.
+struct ToleranceContext {
+    const std::vector<Vec2>& p;         ///< resampled input (what the key points index)
+    const std::vector<Vec2>& resampled; ///< unsmoothed resampled input, for the SNR guard
+    const DenseInput& in;
+    std::size_t gap;                    ///< closest a new key point may come to another, in samples
+    std::size_t max_strokes;
+    double threshold;                   ///< key-point MSE for refine_targets
+    bool tighter;                       ///< threshold is below the plain reconstruction's
+    const ReconstructOptions& o;
+
+    [[nodiscard]] bool can_split(const Fit& fit, std::size_t k) const {
+        if (fit.thetas.size() >= max_strokes) return false;
+        const auto it = std::upper_bound(fit.keys.begin(), fit.keys.end(), k);
+        if (it == fit.keys.begin() || it == fit.keys.end()) return false;
+        return k >= *(it - 1) + gap && k + gap <= *it;
+    }
+    [[nodiscard]] bool can_raise(const Fit& fit, std::size_t key) const {
+        const auto it = std::lower_bound(fit.keys.begin(), fit.keys.end(), key);
+        if (it == fit.keys.end() || *it != key || it == fit.keys.begin() || it + 1 == fit.keys.end()) return false;
+        return fit.gesture.strokes[static_cast<std::size_t>(it - fit.keys.begin())].dt < o.tolerance_dt_max;
+    }
+    [[nodiscard]] bool valid(const Fit& fit, const Edit& e) const { return e.split ? can_split(fit, e.sample) : can_raise(fit, e.sample); }
+
+    /// Applies the valid edits (the others are skipped); false when none was valid.
+    bool apply(Fit& fit, std::vector<Edit> edits) const {
+        // From the end backwards, so applying one edit does not move the samples of the others.
+        std::sort(edits.begin(), edits.end(), [](const Edit& x, const Edit& y) { return x.sample > y.sample; });
         bool changed = false;
-        // From the last segment back so earlier indices stay valid while inserting.
-        for (std::size_t i = m; i-- > 0;) {
-            if (!(worst[i] > 0.0)) continue;
+        for (const Edit& e : edits) {
+            if (!valid(fit, e)) continue;
+            changed = true;
+            if (!e.split) {
+                const auto i = static_cast<std::size_t>(std::lower_bound(fit.keys.begin(), fit.keys.end(), e.sample) - fit.keys.begin());
+                fit.gesture.strokes[i].dt = std::min(o.tolerance_dt_max, fit.gesture.strokes[i].dt + 0.25);
+                continue;
+            }
+            // Two arcs, a new target at the input point, Δt from how much the input turns there.
+            const std::size_t k = e.sample;
+            const auto i = static_cast<std::size_t>(std::upper_bound(fit.keys.begin(), fit.keys.end(), k) - fit.keys.begin()) - 1;
             const std::size_t a = fit.keys[i];
             const std::size_t b = fit.keys[i + 1];
-            std::size_t k = where[i];
-            const bool room = next.thetas.size() < max_strokes;
-            if (room && (k < a + gap || k + gap > b) && b - a >= 2 * gap) {
-                // Near a key point: first sharpen that corner; once Δt is at its cap, split beside it.
-                const std::size_t key = k < a + gap ? i : i + 1;
-                if (key > 0 && key < m && next.gesture.strokes[key].dt < o.tolerance_dt_max) {
-                    next.gesture.strokes[key].dt = std::min(o.tolerance_dt_max, next.gesture.strokes[key].dt + 0.25);
-                    changed = true;
-                    continue;
-                }
-                k = k < a + gap ? a + gap : b - gap;
-            }
-            if (!room || k < a + gap || k + gap > b) continue;
-            // Split segment i at k: two arcs, a new target at the input point, Δt from the corner there.
             const auto span = std::span<const Vec2>(p);
-            const double first = std::clamp(recon::fit_arc(span.subspan(a, k - a + 1)).theta, -kThetaLimit, kThetaLimit);
-            const double second = std::clamp(recon::fit_arc(span.subspan(k, b - k + 1)).theta, -kThetaLimit, kThetaLimit);
+            // Short pieces fit ill-defined arcs: bounded like the detector bounds its segments.
+            const double first = std::clamp(recon::fit_arc(span.subspan(a, k - a + 1)).theta, -o.max_theta, o.max_theta);
+            const double second = std::clamp(recon::fit_arc(span.subspan(k, b - k + 1)).theta, -o.max_theta, o.max_theta);
             const Vec2 in_dir = p[k] - p[k - gap];
             const Vec2 out_dir = p[k + gap] - p[k];
             const double turn = std::abs(std::atan2(cross(in_dir, out_dir), dot(in_dir, out_dir)));
             const double lambda = std::clamp(turn / (std::numbers::pi / 2.0), 0.0, 1.0);
-            next.thetas[i] = first;
-            next.thetas.insert(next.thetas.begin() + static_cast<std::ptrdiff_t>(i) + 1, second);
-            next.keys.insert(next.keys.begin() + static_cast<std::ptrdiff_t>(i) + 1, k);
-            next.gesture.strokes[i].theta = first;
-            next.gesture.strokes.insert(next.gesture.strokes.begin() + static_cast<std::ptrdiff_t>(i) + 1,
-                                        StrokeParams{o.dt_min + (o.dt_max - o.dt_min) * lambda, second, o.T, o.Ac});
-            next.gesture.targets.insert(next.gesture.targets.begin() + static_cast<std::ptrdiff_t>(i) + 1, p[k]);
-            changed = true;
+            const auto at = static_cast<std::ptrdiff_t>(i) + 1;
+            fit.thetas[i] = first;
+            fit.thetas.insert(fit.thetas.begin() + at, second);
+            fit.keys.insert(fit.keys.begin() + at, k);
+            fit.gesture.strokes[i].theta = first;
+            fit.gesture.strokes.insert(fit.gesture.strokes.begin() + at,
+                                       StrokeParams{o.dt_min + (o.dt_max - o.dt_min) * lambda, second, o.T, o.Ac});
+            fit.gesture.targets.insert(fit.gesture.targets.begin() + at, p[k]);
+            // A piece much shorter than the one before it must not run mostly inside it: its key point
+            // (a speed-curve crossing) would be ill-defined and refinement diverged on the letters.
+            for (std::size_t j = std::max<std::size_t>(i, 1); j <= i + 1; ++j) {
+                const std::size_t length = fit.keys[j + 1] - fit.keys[j];
+                const std::size_t before = fit.keys[j] - fit.keys[j - 1];
+                if (4 * length < before) fit.gesture.strokes[j].dt = std::max(fit.gesture.strokes[j].dt, o.dt_max);
+            }
         }
-        if (!changed) break;  // nothing left to try: no room for strokes, or segments too short to split
-        if (!attempt(std::move(next))) break;  // four rounds without progress: keep the best seen
+        return changed;
     }
-    fit = std::move(best);
-    path = std::move(best_path);
-    dev = std::move(best_dev);
+};
+
+/// Per segment of `fit`, its worst out-of-tolerance distance (0 if none) and where, as a sample index.
+struct SegmentWorst {
+    std::vector<double> distance;
+    std::vector<std::size_t> sample;
+};
+
+SegmentWorst worst_by_segment(const Fit& fit, const recon::PathDeviation& dev, const std::vector<Vec2>& path,
+                              const ToleranceContext& c) {
+    const std::size_t m = fit.thetas.size();
+    const std::size_t n = c.p.size();
+    const double step = c.in.arc.back() / static_cast<double>(n - 1);
+    SegmentWorst w{std::vector<double>(m, 0.0), std::vector<std::size_t>(m, 0)};
+    const recon::PolylineDistance to_input(c.in.points);
+    for (std::size_t j = 0; j < dev.distances.size(); ++j) {
+        if (dev.distances[j] <= c.o.tolerance) continue;
+        const double s = arc_of_distance(j, path.size(), c.in, to_input, path);
+        const auto k = static_cast<std::size_t>(std::clamp(std::round(s / step), 0.0, static_cast<double>(n - 1)));
+        const auto seg = static_cast<std::size_t>(std::upper_bound(fit.keys.begin(), fit.keys.end(), k) - fit.keys.begin());
+        const std::size_t i = std::clamp<std::size_t>(seg, 1, m) - 1;  // segment keys[i]..keys[i+1]
+        if (dev.distances[j] > w.distance[i]) {
+            w.distance[i] = dev.distances[j];
+            w.sample[i] = k;
+        }
+    }
+    return w;
+}
+
+/// Tolerance refinement (docs/reconstruction.md, step 6). Rounds of edits from the best fit so far:
+/// first one edit per out-of-tolerance segment at once; when such a round does not lower the largest
+/// deviation, alternatives for the worst segment alone, one at a time; it stops when none helps.
+/// A fit only counts as better if its SNR is at most kSnrGuardDb below the plain reconstruction's.
+void meet_tolerance(Fit& fit, std::vector<Vec2>& path, recon::PathDeviation& dev, const ToleranceContext& c,
+                    Clock::time_point deadline, GestureReconstruction& report) {
+    constexpr double kSnrGuardDb = 0.3;
+    const std::size_t n = c.p.size();
+    auto error_of = [&c](const std::vector<Vec2>& q) {
+        double e = 0.0;
+        for (std::size_t k = 0; k < q.size(); ++k) e += dot(c.resampled[k] - q[k], c.resampled[k] - q[k]);
+        return e;
+    };
+    const double error_limit = error_of(trajectory_by_arc_length(GestureMotion(fit.gesture), n)) * std::pow(10.0, kSnrGuardDb / 10.0);
+    // Refines an edited fit, measures it and, if better, makes it the current one.
+    auto attempt = [&](Fit next) {
+        ++report.tolerance_rounds;
+        refine_targets(next, c.p, c.threshold, c.o);
+        const GestureMotion motion(next.gesture);
+        std::vector<Vec2> q = trajectory_by_arc_length(motion, kDeviationOversampling * n);
+        recon::PathDeviation d = recon::path_deviation(c.in.points, q);
+        if (!(d.max < dev.max) || error_of(trajectory_by_arc_length(motion, n)) > error_limit) return false;
+        fit = std::move(next);
+        path = std::move(q);
+        dev = std::move(d);
+        return true;
+    };
+    // First the same key points, refined to the tighter threshold: that alone fixes ends that fall short.
+    if (c.tighter) attempt(fit);
+    bool batch = true;
+    while (dev.max > c.o.tolerance && report.tolerance_rounds < c.o.tolerance_rounds) {
+        if (Clock::now() > deadline) {
+            report.tolerance_timed_out = true;
+            break;
+        }
+        const SegmentWorst w = worst_by_segment(fit, dev, path, c);
+        const std::size_t m = fit.thetas.size();
+        // The natural edit for a segment: a key point at its worst sample, or, when that sits on a key
+        // point (a corner the overlap rounds off), a larger Δt there, or else a key point beside it.
+        auto primary = [&](std::size_t i) {
+            const std::size_t a = fit.keys[i];
+            const std::size_t b = fit.keys[i + 1];
+            const std::size_t k = w.sample[i];
+            const std::size_t near = std::max(c.gap, c.o.min_segment_samples);
+            const bool near_start = k < a + near && k - a <= b - k;
+            const bool near_end = k + near > b && k - a > b - k;
+            if (near_start && c.can_raise(fit, a)) return Edit{false, a};
+            if (near_end && c.can_raise(fit, b)) return Edit{false, b};
+            if (c.can_split(fit, k)) return Edit{true, k};
+            return Edit{true, k - a < b - k ? a + c.gap : b - c.gap};
+        };
+        if (batch) {
+            std::vector<Edit> edits;
+            for (std::size_t i = 0; i < m; ++i)
+                if (w.distance[i] > 0.0) edits.push_back(primary(i));
+            Fit next = fit;
+            if (c.apply(next, edits) && attempt(std::move(next))) continue;
+            batch = false;
+            continue;
+        }
+        const auto worst = static_cast<std::size_t>(std::max_element(w.distance.begin(), w.distance.end()) - w.distance.begin());
+        const std::size_t a = fit.keys[worst];
+        const std::size_t b = fit.keys[worst + 1];
+        const std::size_t k = w.sample[worst];
+        const std::vector<Edit> candidates{primary(worst),      Edit{true, k},           Edit{false, a},
+                                           Edit{false, b},      Edit{true, (a + k) / 2}, Edit{true, (k + b) / 2},
+                                           Edit{true, (a + b) / 2}};
+        bool improved = false;
+        for (std::size_t e = 0; e < candidates.size() && !improved; ++e) {
+            if (std::find(candidates.begin(), candidates.begin() + static_cast<std::ptrdiff_t>(e), candidates[e]) !=
+                candidates.begin() + static_cast<std::ptrdiff_t>(e))
+                continue;  // tried already
+            Fit next = fit;
+            if (c.apply(next, {candidates[e]})) improved = attempt(std::move(next));
+            if (report.tolerance_rounds >= c.o.tolerance_rounds) break;
+        }
+        if (!improved) break;  // nothing helps the worst point: the tolerance cannot be met this way
+        batch = true;
+    }
 }
 
 StrokeResult reconstruct_stroke(const std::vector<Vec2>& input, double spacing, const std::vector<double>& kernel,
@@ -377,14 +460,25 @@ StrokeResult reconstruct_stroke(const std::vector<Vec2>& input, double spacing, 
 
     // (v) Target (and θ) refinement.
     refine_targets(fit, p, o.refine_mse * diagonal * diagonal, o);
-    std::vector<Vec2> path = trajectory_by_arc_length(GestureMotion(fit.gesture), p.size());
+    std::vector<Vec2> path = trajectory_by_arc_length(GestureMotion(fit.gesture), kDeviationOversampling * p.size());
 
     // Deviation from the input (always), then refinement towards the tolerance (when one is set).
     const DenseInput in = dense_input(input, length / static_cast<double>(count - 1));
     recon::PathDeviation dev = recon::path_deviation(in.points, path);
     r.report.initial_max_deviation = dev.max;
-    if (o.tolerance > 0.0 && dev.max > o.tolerance)
-        meet_tolerance(fit, path, dev, p, in, diagonal, input.size(), deadline, o, r.report);
+    if (o.tolerance > 0.0 && dev.max > o.tolerance) {
+        const auto by_factor = static_cast<std::size_t>(o.tolerance_stroke_factor * static_cast<double>(m));
+        const ToleranceContext context{
+            p, r.report.resampled, in,
+            // Tolerance splits may come closer than the detector's min_segment_samples: that is their point.
+            std::max<std::size_t>(2, o.min_segment_samples / 4),
+            std::max({m, by_factor, input.size() / 2}),
+            // Key points must land well within the tolerance too (the default threshold allows 1e-3 ×
+            // the diagonal, which is how far a straight stroke's asymptotic end falls short).
+            std::min(o.refine_mse * diagonal * diagonal, std::pow(0.25 * o.tolerance, 2)),
+            std::pow(0.25 * o.tolerance, 2) < o.refine_mse * diagonal * diagonal, o};
+        meet_tolerance(fit, path, dev, context, deadline, r.report);
+    }
 
     r.report.key_points.reserve(fit.keys.size());
     for (const std::size_t k : fit.keys) r.report.key_points.push_back(p[k]);
@@ -395,7 +489,7 @@ StrokeResult reconstruct_stroke(const std::vector<Vec2>& input, double spacing, 
     r.report.max_deviation = dev.max;
     r.report.p99_deviation = dev.p99;
     r.report.tolerance_met = o.tolerance <= 0.0 || dev.max <= o.tolerance;
-    r.report.reconstructed = std::move(path);
+    r.report.reconstructed = trajectory_by_arc_length(GestureMotion(fit.gesture), p.size());
     r.gesture = std::move(fit.gesture);
     distances.insert(distances.end(), dev.distances.begin(), dev.distances.end());
     return r;
