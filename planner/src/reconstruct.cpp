@@ -234,6 +234,8 @@ struct ToleranceContext {
     bool tighter;                       ///< threshold is below the plain reconstruction's
     const ReconstructOptions& o;
 
+    /// Corners are sharpened up to tolerance_dt_max, or dt_max if that is larger (never below the detector).
+    [[nodiscard]] double dt_cap() const { return std::max(o.tolerance_dt_max, o.dt_max); }
     [[nodiscard]] bool can_split(const Fit& fit, std::size_t k) const {
         if (fit.thetas.size() >= max_strokes) return false;
         const auto it = std::upper_bound(fit.keys.begin(), fit.keys.end(), k);
@@ -243,7 +245,7 @@ struct ToleranceContext {
     [[nodiscard]] bool can_raise(const Fit& fit, std::size_t key) const {
         const auto it = std::lower_bound(fit.keys.begin(), fit.keys.end(), key);
         if (it == fit.keys.end() || *it != key || it == fit.keys.begin() || it + 1 == fit.keys.end()) return false;
-        return fit.gesture.strokes[static_cast<std::size_t>(it - fit.keys.begin())].dt < o.tolerance_dt_max;
+        return fit.gesture.strokes[static_cast<std::size_t>(it - fit.keys.begin())].dt < dt_cap();
     }
     [[nodiscard]] bool valid(const Fit& fit, const Edit& e) const { return e.split ? can_split(fit, e.sample) : can_raise(fit, e.sample); }
 
@@ -257,7 +259,7 @@ struct ToleranceContext {
             changed = true;
             if (!e.split) {
                 const auto i = static_cast<std::size_t>(std::lower_bound(fit.keys.begin(), fit.keys.end(), e.sample) - fit.keys.begin());
-                fit.gesture.strokes[i].dt = std::min(o.tolerance_dt_max, fit.gesture.strokes[i].dt + 0.25);
+                fit.gesture.strokes[i].dt = std::min(dt_cap(), fit.gesture.strokes[i].dt + 0.25);
                 continue;
             }
             // Two arcs, a new target at the input point, Δt from how much the input turns there.
@@ -533,8 +535,8 @@ void validate(const ReconstructOptions& o) {
         throw InputError("reconstruction option 'tolerance' must be a finite number >= 0 (0: no tolerance)");
     positive(o.tolerance_stroke_factor, "tolerance_stroke_factor");
     positive(o.tolerance_time_limit, "tolerance_time_limit");
-    if (!std::isfinite(o.tolerance_dt_max) || o.tolerance_dt_max < o.dt_max)
-        throw InputError("reconstruction option 'tolerance_dt_max' must be a finite number >= dt_max");
+    if (!std::isfinite(o.tolerance_dt_max) || o.tolerance_dt_max < 0.0)
+        throw InputError("reconstruction option 'tolerance_dt_max' must be a finite number >= 0");
 }
 
 ReconstructionResult reconstruct(const Trace& trace, const ReconstructOptions& o) {

@@ -242,3 +242,49 @@ TEST_CASE("tolerance survey at 0.2 % and 0.1 % of the diagonal", "[.tolerance-su
         refine_all(files, fraction, tested);
     }
 }
+
+TEST_CASE("a tag of more than 10k points refines within seconds", "[reconstruct][tolerance][speed]") {
+    // One long scribble (a few hundred ΣΛ strokes) plus a grid of shorter gestures, sampled at 200 Hz,
+    // with hand jitter: about 17k input points.
+    std::mt19937_64 rng(3);
+    Plan plan;
+    Gesture scribble;
+    scribble.targets.push_back({0, 0});
+    double heading = 0.0;
+    for (int i = 0; i < 160; ++i) {
+        heading += test::uniform(rng, -2.4, 2.4);
+        const double len = test::uniform(rng, 10.0, 60.0);
+        const Vec2 next = scribble.targets.back() + Vec2{len * std::cos(heading), len * std::sin(heading)};
+        scribble.targets.push_back({std::clamp(next.x, -300.0, 300.0), std::clamp(next.y, -200.0, 200.0)});
+        scribble.strokes.push_back({i == 0 ? 0.0 : test::uniform(rng, 0.3, 0.9), test::uniform(rng, -1.0, 1.0),
+                                    kDefaultStrokeDuration, kDefaultAsymmetry});
+    }
+    plan.gestures.push_back(scribble);
+    for (std::uint64_t seed = 0; seed < 24; ++seed) {
+        Gesture g = test::random_plan(seed).gestures.front();
+        const Vec2 offset{-300.0 + 120.0 * static_cast<double>(seed % 6), 260.0 + 120.0 * static_cast<double>(seed / 6)};
+        for (Vec2& v : g.targets) v = 0.4 * v + offset;
+        plan.gestures.push_back(g);
+    }
+    Trace trace = trace_from_plan(plan, 200.0);
+    for (TraceStroke& s : trace.strokes)
+        for (TracePoint& p : s.points) p.position += Vec2{test::uniform(rng, -0.05, 0.05), test::uniform(rng, -0.05, 0.05)};
+    const std::size_t points = input_points(trace);
+    CHECK(points > 9000);
+    const double diag = diagonal_of(trace);
+    const auto t0 = std::chrono::steady_clock::now();
+    const ReconstructionResult before = reconstruct(trace);
+    const auto t1 = std::chrono::steady_clock::now();
+    ReconstructOptions o;
+    o.tolerance = 0.001 * diag;
+    const ReconstructionResult after = reconstruct(trace, o);
+    const auto t2 = std::chrono::steady_clock::now();
+    const double plain_s = std::chrono::duration<double>(t1 - t0).count();
+    const double refined_s = std::chrono::duration<double>(t2 - t1).count();
+    std::printf("[reconstruct][tolerance] 10k-point tag: %zu pts, max %.3f%% -> %.3f%% of the diagonal, strokes %zu -> %zu, "
+                "%.2f s plain, %.2f s with tolerance 0.1%%%s\n",
+                points, 100.0 * before.max_deviation / diag, 100.0 * after.max_deviation / diag, before.strokes, after.strokes,
+                plain_s, refined_s, after.tolerance_met ? "" : " (NOT MET)");
+    CHECK(after.max_deviation <= before.max_deviation);
+    CHECK(refined_s < 10.0);  // "a few seconds" on the shared 2-core machine, with room for load
+}

@@ -74,10 +74,12 @@ struct ReconstructOptions {
     // Geometric tolerance, in the trace's own units: the largest distance allowed between the ΣΛ path
     // and the input polyline, both ways. 0 (the default) turns tolerance refinement off; the
     // deviation is measured either way. While a stroke exceeds it, key points are added where it is
-    // worst (and Δt raised at corners the overlap rounds off, up to `tolerance_dt_max`), at most
-    // `tolerance_rounds` rounds per stroke, up to max(`tolerance_stroke_factor` × the stroke's
-    // original ΣΛ strokes, its input points / 2) strokes, and within `tolerance_time_limit` seconds of
-    // wall time for the whole trace (strokes left when it runs out keep the plain reconstruction).
+    // worst, and Δt is raised at corners the overlap rounds off (up to `tolerance_dt_max` or `dt_max`,
+    // the larger; a larger Δt is less overlap). Limits: `tolerance_rounds` re-fits per stroke, at most
+    // max(`tolerance_stroke_factor` × the stroke's original ΣΛ strokes, its input points / 2) strokes,
+    // and `tolerance_time_limit` seconds of wall time for the whole trace (strokes reached after that
+    // keep the plain reconstruction). A re-fit is kept only if it lowers the largest deviation and
+    // costs at most 0.3 dB of the stroke's SNR_t.
     double tolerance = 0.0;
     std::size_t tolerance_rounds = 40;
     double tolerance_stroke_factor = 4.0;
