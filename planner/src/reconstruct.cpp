@@ -112,6 +112,7 @@ Segmentation segment(const std::vector<Vec2>& p, const std::vector<double>& shar
 /// and the gesture built from them.
 struct Fit {
     std::vector<std::size_t> keys;
+    std::vector<Vec2> wanted;  ///< where each key point should be: p[keys[i]], or an input vertex near it
     std::vector<double> thetas;
     Gesture gesture;
     std::size_t iterations = 0;  ///< refinement rounds of the last refinement
@@ -121,12 +122,10 @@ struct Fit {
 /// (v) Moves the targets until the output key points sit on the input key points (and, optionally,
 /// corrects each θ by how much the output's arc between them differs from the input's). Starts from
 /// fit.gesture; keeps the best gesture seen. `threshold` is the key-point MSE that is good enough.
-void refine_targets(Fit& fit, const std::vector<Vec2>& p, double threshold, const ReconstructOptions& o) {
+void refine_targets(Fit& fit, double threshold, const ReconstructOptions& o) {
     const std::size_t m = fit.thetas.size();
     Gesture& g = fit.gesture;
-    std::vector<Vec2> wanted;
-    wanted.reserve(m + 1);
-    for (const std::size_t k : fit.keys) wanted.push_back(p[k]);
+    const std::vector<Vec2>& wanted = fit.wanted;
     Gesture best = g;
     double best_score = std::numeric_limits<double>::infinity();
     std::size_t worse = 0;
@@ -199,14 +198,15 @@ DenseInput dense_input(const std::vector<Vec2>& input, double step) {
     return d;
 }
 
-/// Arc length along the input of pooled distance j (path vertices first, then input points): for a
-/// path vertex, that of the input point nearest to it.
-double arc_of_distance(std::size_t j, std::size_t path_size, const DenseInput& in, const recon::PolylineDistance& to_input,
-                       const std::vector<Vec2>& path) {
-    if (j >= path_size) return in.arc[j - path_size];
+/// The input point of pooled distance j (path vertices first, then input points) and its arc length
+/// along the input: the input point itself, or for a path vertex the input point nearest to it.
+std::pair<double, Vec2> input_point_of(std::size_t j, std::size_t path_size, const DenseInput& in,
+                                       const recon::PolylineDistance& to_input, const std::vector<Vec2>& path) {
+    if (j >= path_size) return {in.arc[j - path_size], in.points[j - path_size]};
     const recon::PolylineDistance::Nearest hit = to_input.nearest(path[j]);
     const std::size_t next = std::min(hit.segment + 1, in.arc.size() - 1);
-    return in.arc[hit.segment] + hit.fraction * (in.arc[next] - in.arc[hit.segment]);
+    return {in.arc[hit.segment] + hit.fraction * (in.arc[next] - in.arc[hit.segment]),
+            in.points[hit.segment] + hit.fraction * (in.points[next] - in.points[hit.segment])};
 }
 
 using Clock = std::chrono::steady_clock;
@@ -215,11 +215,16 @@ using Clock = std::chrono::steady_clock;
 // spacing, the polyline cut the tip of a cusp by up to half a step, more than tight tolerances allow.
 constexpr std::size_t kDeviationOversampling = 4;
 
-/// One change to a fit, by sample index into the resampled input: split the segment holding
-/// `sample` there, or raise the Δt of the stroke starting at the key point `sample`.
+/// One change to a fit, by sample index into the resampled input.
 struct Edit {
-    bool split = true;
+    enum Kind {
+        Split,  ///< a new key point at `sample`, wanted at `at`
+        Raise,  ///< a larger Δt for the stroke starting at the key point `sample`
+        Snap,   ///< the key point `sample` wanted at `at`: an input corner the resampling cut
+    };
+    Kind kind = Split;
     std::size_t sample = 0;
+    Vec2 at{};
     friend bool operator==(const Edit&, const Edit&) = default;
 };
 
@@ -247,7 +252,19 @@ struct ToleranceContext {
         if (it == fit.keys.end() || *it != key || it == fit.keys.begin() || it + 1 == fit.keys.end()) return false;
         return fit.gesture.strokes[static_cast<std::size_t>(it - fit.keys.begin())].dt < dt_cap();
     }
-    [[nodiscard]] bool valid(const Fit& fit, const Edit& e) const { return e.split ? can_split(fit, e.sample) : can_raise(fit, e.sample); }
+    [[nodiscard]] bool can_snap(const Fit& fit, std::size_t key, Vec2 at) const {
+        const auto it = std::lower_bound(fit.keys.begin(), fit.keys.end(), key);
+        if (it == fit.keys.end() || *it != key) return false;
+        return distance(fit.wanted[static_cast<std::size_t>(it - fit.keys.begin())], at) > 0.25 * o.tolerance;
+    }
+    [[nodiscard]] bool valid(const Fit& fit, const Edit& e) const {
+        switch (e.kind) {
+            case Edit::Split: return can_split(fit, e.sample);
+            case Edit::Raise: return can_raise(fit, e.sample);
+            case Edit::Snap: return can_snap(fit, e.sample, e.at);
+        }
+        return false;
+    }
 
     /// Applies the valid edits (the others are skipped); false when none was valid.
     bool apply(Fit& fit, std::vector<Edit> edits) const {
@@ -257,9 +274,10 @@ struct ToleranceContext {
         for (const Edit& e : edits) {
             if (!valid(fit, e)) continue;
             changed = true;
-            if (!e.split) {
+            if (e.kind != Edit::Split) {
                 const auto i = static_cast<std::size_t>(std::lower_bound(fit.keys.begin(), fit.keys.end(), e.sample) - fit.keys.begin());
-                fit.gesture.strokes[i].dt = std::min(dt_cap(), fit.gesture.strokes[i].dt + 0.25);
+                if (e.kind == Edit::Raise) fit.gesture.strokes[i].dt = std::min(dt_cap(), fit.gesture.strokes[i].dt + 0.25);
+                if (e.kind == Edit::Snap) fit.wanted[i] = e.at;
                 continue;
             }
             // Two arcs, a new target at the input point, Δt from how much the input turns there.
@@ -279,10 +297,11 @@ struct ToleranceContext {
             fit.thetas[i] = first;
             fit.thetas.insert(fit.thetas.begin() + at, second);
             fit.keys.insert(fit.keys.begin() + at, k);
+            fit.wanted.insert(fit.wanted.begin() + at, e.at);
             fit.gesture.strokes[i].theta = first;
             fit.gesture.strokes.insert(fit.gesture.strokes.begin() + at,
                                        StrokeParams{o.dt_min + (o.dt_max - o.dt_min) * lambda, second, o.T, o.Ac});
-            fit.gesture.targets.insert(fit.gesture.targets.begin() + at, p[k]);
+            fit.gesture.targets.insert(fit.gesture.targets.begin() + at, e.at);
             // A piece much shorter than the one before it must not run mostly inside it: its key point
             // (a speed-curve crossing) would be ill-defined and refinement diverged on the letters.
             for (std::size_t j = std::max<std::size_t>(i, 1); j <= i + 1; ++j) {
@@ -299,6 +318,7 @@ struct ToleranceContext {
 struct SegmentWorst {
     std::vector<double> distance;
     std::vector<std::size_t> sample;
+    std::vector<Vec2> at;  ///< the input point itself (an input vertex, or the input nearest a path sample)
 };
 
 SegmentWorst worst_by_segment(const Fit& fit, const recon::PathDeviation& dev, const std::vector<Vec2>& path,
@@ -306,17 +326,18 @@ SegmentWorst worst_by_segment(const Fit& fit, const recon::PathDeviation& dev, c
     const std::size_t m = fit.thetas.size();
     const std::size_t n = c.p.size();
     const double step = c.in.arc.back() / static_cast<double>(n - 1);
-    SegmentWorst w{std::vector<double>(m, 0.0), std::vector<std::size_t>(m, 0)};
+    SegmentWorst w{std::vector<double>(m, 0.0), std::vector<std::size_t>(m, 0), std::vector<Vec2>(m)};
     const recon::PolylineDistance to_input(c.in.points);
     for (std::size_t j = 0; j < dev.distances.size(); ++j) {
         if (dev.distances[j] <= c.o.tolerance) continue;
-        const double s = arc_of_distance(j, path.size(), c.in, to_input, path);
+        const auto [s, at] = input_point_of(j, path.size(), c.in, to_input, path);
         const auto k = static_cast<std::size_t>(std::clamp(std::round(s / step), 0.0, static_cast<double>(n - 1)));
         const auto seg = static_cast<std::size_t>(std::upper_bound(fit.keys.begin(), fit.keys.end(), k) - fit.keys.begin());
         const std::size_t i = std::clamp<std::size_t>(seg, 1, m) - 1;  // segment keys[i]..keys[i+1]
         if (dev.distances[j] > w.distance[i]) {
             w.distance[i] = dev.distances[j];
             w.sample[i] = k;
+            w.at[i] = at;
         }
     }
     return w;
@@ -339,7 +360,7 @@ void meet_tolerance(Fit& fit, std::vector<Vec2>& path, recon::PathDeviation& dev
     // Refines an edited fit, measures it and, if better, makes it the current one.
     auto attempt = [&](Fit next) {
         ++report.tolerance_rounds;
-        refine_targets(next, c.p, c.threshold, c.o);
+        refine_targets(next, c.threshold, c.o);
         const GestureMotion motion(next.gesture);
         std::vector<Vec2> q = trajectory_by_arc_length(motion, kDeviationOversampling * n);
         recon::PathDeviation d = recon::path_deviation(c.in.points, q);
@@ -361,6 +382,8 @@ void meet_tolerance(Fit& fit, std::vector<Vec2>& path, recon::PathDeviation& dev
         const std::size_t m = fit.thetas.size();
         // The natural edit for a segment: a key point at its worst sample, or, when that sits on a key
         // point (a corner the overlap rounds off), a larger Δt there, or else a key point beside it.
+        // The natural edit for a segment: near a key point (a corner) a larger Δt there (less overlap,
+        // a sharper corner); elsewhere, or when that cannot go higher, a new key point.
         auto primary = [&](std::size_t i) {
             const std::size_t a = fit.keys[i];
             const std::size_t b = fit.keys[i + 1];
@@ -368,10 +391,13 @@ void meet_tolerance(Fit& fit, std::vector<Vec2>& path, recon::PathDeviation& dev
             const std::size_t near = std::max(c.gap, c.o.min_segment_samples);
             const bool near_start = k < a + near && k - a <= b - k;
             const bool near_end = k + near > b && k - a > b - k;
-            if (near_start && c.can_raise(fit, a)) return Edit{false, a};
-            if (near_end && c.can_raise(fit, b)) return Edit{false, b};
-            if (c.can_split(fit, k)) return Edit{true, k};
-            return Edit{true, k - a < b - k ? a + c.gap : b - c.gap};
+            for (const std::size_t key : {near_start ? a : b}) {
+                if (!near_start && !near_end) break;
+                if (c.can_raise(fit, key)) return Edit{Edit::Raise, key, {}};
+            }
+            if (c.can_split(fit, k)) return Edit{Edit::Split, k, w.at[i]};
+            const std::size_t beside = k - a < b - k ? a + c.gap : b - c.gap;
+            return Edit{Edit::Split, beside, c.p[beside]};
         };
         if (batch) {
             std::vector<Edit> edits;
@@ -386,9 +412,16 @@ void meet_tolerance(Fit& fit, std::vector<Vec2>& path, recon::PathDeviation& dev
         const std::size_t a = fit.keys[worst];
         const std::size_t b = fit.keys[worst + 1];
         const std::size_t k = w.sample[worst];
-        const std::vector<Edit> candidates{primary(worst),      Edit{true, k},           Edit{false, a},
-                                           Edit{false, b},      Edit{true, (a + k) / 2}, Edit{true, (k + b) / 2},
-                                           Edit{true, (a + b) / 2}};
+        const Vec2 at = w.at[worst];
+        const std::vector<Edit> candidates{primary(worst),
+                                           Edit{Edit::Split, k, at},
+                                           // the key point onto the input point: the resampling cuts corners of sparse polylines
+                                           Edit{Edit::Snap, k - a < b - k ? a : b, at},
+                                           Edit{Edit::Raise, a, {}},
+                                           Edit{Edit::Raise, b, {}},
+                                           Edit{Edit::Split, (a + k) / 2, c.p[(a + k) / 2]},
+                                           Edit{Edit::Split, (k + b) / 2, c.p[(k + b) / 2]},
+                                           Edit{Edit::Split, (a + b) / 2, c.p[(a + b) / 2]}};
         bool improved = false;
         for (std::size_t e = 0; e < candidates.size() && !improved; ++e) {
             if (std::find(candidates.begin(), candidates.begin() + static_cast<std::ptrdiff_t>(e), candidates[e]) !=
@@ -447,6 +480,7 @@ StrokeResult reconstruct_stroke(const std::vector<Vec2>& input, double spacing, 
         recon::em_peak_spreads(sharp, interior, spread0, 2.0 * spread_max, o.em_iterations, o.em_tolerance);
     Fit fit;
     fit.keys = seg.keys;
+    for (const std::size_t k : seg.keys) fit.wanted.push_back(p[k]);
     fit.thetas = seg.thetas;
     Gesture& g = fit.gesture;
     g.targets.reserve(m + 1);
@@ -461,7 +495,7 @@ StrokeResult reconstruct_stroke(const std::vector<Vec2>& input, double spacing, 
     }
 
     // (v) Target (and θ) refinement.
-    refine_targets(fit, p, o.refine_mse * diagonal * diagonal, o);
+    refine_targets(fit, o.refine_mse * diagonal * diagonal, o);
     std::vector<Vec2> path = trajectory_by_arc_length(GestureMotion(fit.gesture), kDeviationOversampling * p.size());
 
     // Deviation from the input (always), then refinement towards the tolerance (when one is set).
@@ -482,8 +516,7 @@ StrokeResult reconstruct_stroke(const std::vector<Vec2>& input, double spacing, 
         meet_tolerance(fit, path, dev, context, deadline, r.report);
     }
 
-    r.report.key_points.reserve(fit.keys.size());
-    for (const std::size_t k : fit.keys) r.report.key_points.push_back(p[k]);
+    r.report.key_points = fit.wanted;
     r.report.iterations = fit.iterations;
     r.report.key_point_rms = fit.key_point_rms;
     r.report.strokes = fit.thetas.size();
