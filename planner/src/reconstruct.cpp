@@ -2,6 +2,7 @@
 #include "ductus/planner/reconstruct.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <numbers>
@@ -107,10 +108,348 @@ Segmentation segment(const std::vector<Vec2>& p, const std::vector<double>& shar
     return out;
 }
 
+/// One stroke's fit: key points (indices into the resampled input), each segment's input arc angle
+/// and the gesture built from them.
+struct Fit {
+    std::vector<std::size_t> keys;
+    std::vector<Vec2> wanted;  ///< where each key point should be: p[keys[i]], or an input vertex near it
+    std::vector<double> thetas;
+    Gesture gesture;
+    std::size_t iterations = 0;  ///< refinement rounds of the last refinement
+    double key_point_rms = 0.0;
+};
+
+/// (v) Moves the targets until the output key points sit on the input key points (and, optionally,
+/// corrects each θ by how much the output's arc between them differs from the input's). Starts from
+/// fit.gesture; keeps the best gesture seen. `threshold` is the key-point MSE that is good enough.
+void refine_targets(Fit& fit, double threshold, const ReconstructOptions& o) {
+    const std::size_t m = fit.thetas.size();
+    Gesture& g = fit.gesture;
+    const std::vector<Vec2>& wanted = fit.wanted;
+    Gesture best = g;
+    double best_score = std::numeric_limits<double>::infinity();
+    std::size_t worse = 0;
+    std::vector<Vec2> at(m + 1);
+    constexpr std::size_t kArcSamples = 9;  // output samples per segment for its arc fit
+    std::vector<double> arc_times(m * kArcSamples);
+    std::vector<Vec2> arc_pos(arc_times.size()), arc_vel(arc_times.size());
+    std::vector<double> theta_error(m, 0.0);
+    for (std::size_t it = 0;; ++it) {
+        const GestureMotion motion(g);
+        const std::vector<double> times = motion.key_point_times();
+        for (std::size_t i = 0; i <= m; ++i) at[i] = motion.position(times[i]);
+        double mse = 0.0;
+        for (std::size_t i = 0; i <= m; ++i) {
+            const Vec2 e = wanted[i] - at[i];
+            mse += dot(e, e);
+        }
+        mse /= static_cast<double>(m + 1);
+        double worst_theta = 0.0;
+        if (o.refine_theta) {
+            for (std::size_t i = 0; i < m; ++i)
+                for (std::size_t j = 0; j < kArcSamples; ++j)
+                    arc_times[i * kArcSamples + j] = times[i] + (times[i + 1] - times[i]) * static_cast<double>(j) / (kArcSamples - 1);
+            motion.evaluate(arc_times, arc_pos, arc_vel);
+            for (std::size_t i = 0; i < m; ++i) {
+                const recon::ArcFit out = recon::fit_arc(std::span<const Vec2>(arc_pos).subspan(i * kArcSamples, kArcSamples));
+                theta_error[i] = fit.thetas[i] - out.theta;
+                worst_theta = std::max(worst_theta, std::abs(theta_error[i]));
+            }
+        }
+        // One score for both errors: key points in diagonals², angles in (tolerance units)² × threshold.
+        const double angle_term = o.refine_theta ? std::pow(worst_theta / o.refine_theta_tolerance, 2) * threshold : 0.0;
+        const double score = mse + angle_term;
+        if (score < best_score) {
+            best_score = score;
+            best = g;
+            fit.iterations = it;
+            fit.key_point_rms = std::sqrt(mse);
+            worse = 0;
+        } else if (++worse >= 3) {
+            break;  // diverging: keep the best plan seen
+        }
+        const bool done = mse < threshold && (!o.refine_theta || worst_theta < o.refine_theta_tolerance);
+        if (done || it >= o.refine_iterations) break;
+        for (std::size_t i = 0; i <= m; ++i) g.targets[i] += wanted[i] - at[i];
+        if (o.refine_theta)
+            for (std::size_t i = 0; i < m; ++i) {
+                // Bounded around the fitted angle: on short, heavily overlapped strokes the output's
+                // arc is ill-defined and an unbounded correction would curl the stroke into a loop.
+                const double lo = fit.thetas[i] - o.refine_theta_range;
+                const double hi = fit.thetas[i] + o.refine_theta_range;
+                g.strokes[i].theta = std::clamp(std::clamp(g.strokes[i].theta + theta_error[i], lo, hi), -kThetaLimit, kThetaLimit);
+            }
+    }
+    g = std::move(best);
+}
+
+/// The input of one stroke as the deviation sees it: the polyline densified to the resampling step
+/// (every input point kept), with the arc length at each of its points.
+struct DenseInput {
+    std::vector<Vec2> points;
+    std::vector<double> arc;  ///< arc length at points[i]
+};
+
+DenseInput dense_input(const std::vector<Vec2>& input, double step) {
+    DenseInput d;
+    d.points = recon::densify(input, step);
+    d.arc.resize(d.points.size(), 0.0);
+    for (std::size_t i = 1; i < d.points.size(); ++i) d.arc[i] = d.arc[i - 1] + distance(d.points[i - 1], d.points[i]);
+    return d;
+}
+
+/// The input point of pooled distance j (path vertices first, then input points) and its arc length
+/// along the input: the input point itself, or for a path vertex the input point nearest to it.
+std::pair<double, Vec2> input_point_of(std::size_t j, std::size_t path_size, const DenseInput& in,
+                                       const recon::PolylineDistance& to_input, const std::vector<Vec2>& path) {
+    if (j >= path_size) return {in.arc[j - path_size], in.points[j - path_size]};
+    const recon::PolylineDistance::Nearest hit = to_input.nearest(path[j]);
+    const std::size_t next = std::min(hit.segment + 1, in.arc.size() - 1);
+    return {in.arc[hit.segment] + hit.fraction * (in.arc[next] - in.arc[hit.segment]),
+            in.points[hit.segment] + hit.fraction * (in.points[next] - in.points[hit.segment])};
+}
+
+using Clock = std::chrono::steady_clock;
+
+// The ΣΛ path is measured at this many times the resampled input's samples: at the input's own
+// spacing, the polyline cut the tip of a cusp by up to half a step, more than tight tolerances allow.
+constexpr std::size_t kDeviationOversampling = 4;
+
+/// One change to a fit, by sample index into the resampled input.
+struct Edit {
+    enum Kind {
+        Split,  ///< a new key point at `sample`, wanted at `at`
+        Raise,  ///< a larger Δt for the stroke starting at the key point `sample`
+        Snap,   ///< the key point `sample` wanted at `at`: an input corner the resampling cut
+    };
+    Kind kind = Split;
+    std::size_t sample = 0;
+    Vec2 at{};
+    friend bool operator==(const Edit&, const Edit&) = default;
+};
+
+/// What tolerance refinement works with for one stroke.
+struct ToleranceContext {
+    const std::vector<Vec2>& p;         ///< resampled input (what the key points index)
+    const std::vector<Vec2>& resampled; ///< unsmoothed resampled input, for the SNR guard
+    const DenseInput& in;
+    std::size_t gap;                    ///< closest a new key point may come to another, in samples
+    std::size_t max_strokes;
+    double threshold;                   ///< key-point MSE for refine_targets
+    bool tighter;                       ///< threshold is below the plain reconstruction's
+    const ReconstructOptions& o;
+
+    /// Corners are sharpened up to tolerance_dt_max, or dt_max if that is larger (never below the detector).
+    [[nodiscard]] double dt_cap() const { return std::max(o.tolerance_dt_max, o.dt_max); }
+    [[nodiscard]] bool can_split(const Fit& fit, std::size_t k) const {
+        if (fit.thetas.size() >= max_strokes) return false;
+        const auto it = std::upper_bound(fit.keys.begin(), fit.keys.end(), k);
+        if (it == fit.keys.begin() || it == fit.keys.end()) return false;
+        return k >= *(it - 1) + gap && k + gap <= *it;
+    }
+    [[nodiscard]] bool can_raise(const Fit& fit, std::size_t key) const {
+        const auto it = std::lower_bound(fit.keys.begin(), fit.keys.end(), key);
+        if (it == fit.keys.end() || *it != key || it == fit.keys.begin() || it + 1 == fit.keys.end()) return false;
+        return fit.gesture.strokes[static_cast<std::size_t>(it - fit.keys.begin())].dt < dt_cap();
+    }
+    [[nodiscard]] bool can_snap(const Fit& fit, std::size_t key, Vec2 at) const {
+        const auto it = std::lower_bound(fit.keys.begin(), fit.keys.end(), key);
+        if (it == fit.keys.end() || *it != key) return false;
+        return distance(fit.wanted[static_cast<std::size_t>(it - fit.keys.begin())], at) > 0.25 * o.tolerance;
+    }
+    [[nodiscard]] bool valid(const Fit& fit, const Edit& e) const {
+        switch (e.kind) {
+            case Edit::Split: return can_split(fit, e.sample);
+            case Edit::Raise: return can_raise(fit, e.sample);
+            case Edit::Snap: return can_snap(fit, e.sample, e.at);
+        }
+        return false;
+    }
+
+    /// Applies the valid edits (the others are skipped); false when none was valid.
+    bool apply(Fit& fit, std::vector<Edit> edits) const {
+        // From the end backwards, so applying one edit does not move the samples of the others.
+        std::sort(edits.begin(), edits.end(), [](const Edit& x, const Edit& y) { return x.sample > y.sample; });
+        bool changed = false;
+        for (const Edit& e : edits) {
+            if (!valid(fit, e)) continue;
+            changed = true;
+            if (e.kind != Edit::Split) {
+                const auto i = static_cast<std::size_t>(std::lower_bound(fit.keys.begin(), fit.keys.end(), e.sample) - fit.keys.begin());
+                if (e.kind == Edit::Raise) fit.gesture.strokes[i].dt = std::min(dt_cap(), fit.gesture.strokes[i].dt + 0.25);
+                if (e.kind == Edit::Snap) fit.wanted[i] = e.at;
+                continue;
+            }
+            // Two arcs, a new target at the input point, Δt from how much the input turns there.
+            const std::size_t k = e.sample;
+            const auto i = static_cast<std::size_t>(std::upper_bound(fit.keys.begin(), fit.keys.end(), k) - fit.keys.begin()) - 1;
+            const std::size_t a = fit.keys[i];
+            const std::size_t b = fit.keys[i + 1];
+            const auto span = std::span<const Vec2>(p);
+            // Short pieces fit ill-defined arcs: bounded like the detector bounds its segments.
+            const double first = std::clamp(recon::fit_arc(span.subspan(a, k - a + 1)).theta, -o.max_theta, o.max_theta);
+            const double second = std::clamp(recon::fit_arc(span.subspan(k, b - k + 1)).theta, -o.max_theta, o.max_theta);
+            const Vec2 in_dir = p[k] - p[k - gap];
+            const Vec2 out_dir = p[k + gap] - p[k];
+            const double turn = std::abs(std::atan2(cross(in_dir, out_dir), dot(in_dir, out_dir)));
+            const double lambda = std::clamp(turn / (std::numbers::pi / 2.0), 0.0, 1.0);
+            const auto at = static_cast<std::ptrdiff_t>(i) + 1;
+            fit.thetas[i] = first;
+            fit.thetas.insert(fit.thetas.begin() + at, second);
+            fit.keys.insert(fit.keys.begin() + at, k);
+            fit.wanted.insert(fit.wanted.begin() + at, e.at);
+            fit.gesture.strokes[i].theta = first;
+            fit.gesture.strokes.insert(fit.gesture.strokes.begin() + at,
+                                       StrokeParams{o.dt_min + (o.dt_max - o.dt_min) * lambda, second, o.T, o.Ac});
+            fit.gesture.targets.insert(fit.gesture.targets.begin() + at, e.at);
+            // A piece much shorter than the one before it must not run mostly inside it: its key point
+            // (a speed-curve crossing) would be ill-defined and refinement diverged on the letters.
+            for (std::size_t j = std::max<std::size_t>(i, 1); j <= i + 1; ++j) {
+                const std::size_t length = fit.keys[j + 1] - fit.keys[j];
+                const std::size_t before = fit.keys[j] - fit.keys[j - 1];
+                if (4 * length < before) fit.gesture.strokes[j].dt = std::max(fit.gesture.strokes[j].dt, o.dt_max);
+            }
+        }
+        return changed;
+    }
+};
+
+/// Per segment of `fit`, its worst out-of-tolerance distance (0 if none) and where, as a sample index.
+struct SegmentWorst {
+    std::vector<double> distance;
+    std::vector<std::size_t> sample;
+    std::vector<Vec2> at;  ///< the input point itself (an input vertex, or the input nearest a path sample)
+};
+
+SegmentWorst worst_by_segment(const Fit& fit, const recon::PathDeviation& dev, const std::vector<Vec2>& path,
+                              const ToleranceContext& c) {
+    const std::size_t m = fit.thetas.size();
+    const std::size_t n = c.p.size();
+    const double step = c.in.arc.back() / static_cast<double>(n - 1);
+    SegmentWorst w{std::vector<double>(m, 0.0), std::vector<std::size_t>(m, 0), std::vector<Vec2>(m)};
+    const recon::PolylineDistance to_input(c.in.points);
+    for (std::size_t j = 0; j < dev.distances.size(); ++j) {
+        if (dev.distances[j] <= c.o.tolerance) continue;
+        const auto [s, at] = input_point_of(j, path.size(), c.in, to_input, path);
+        const auto k = static_cast<std::size_t>(std::clamp(std::round(s / step), 0.0, static_cast<double>(n - 1)));
+        const auto seg = static_cast<std::size_t>(std::upper_bound(fit.keys.begin(), fit.keys.end(), k) - fit.keys.begin());
+        const std::size_t i = std::clamp<std::size_t>(seg, 1, m) - 1;  // segment keys[i]..keys[i+1]
+        if (dev.distances[j] > w.distance[i]) {
+            w.distance[i] = dev.distances[j];
+            w.sample[i] = k;
+            w.at[i] = at;
+        }
+    }
+    return w;
+}
+
+/// Tolerance refinement (docs/reconstruction.md, step 6). Rounds of edits from the best fit so far:
+/// first one edit per out-of-tolerance segment at once; when such a round does not lower the largest
+/// deviation, alternatives for the worst segment alone, one at a time; it stops when none helps.
+/// A fit only counts as better if its SNR is at most kSnrGuardDb below the plain reconstruction's.
+void meet_tolerance(Fit& fit, std::vector<Vec2>& path, recon::PathDeviation& dev, const ToleranceContext& c,
+                    Clock::time_point deadline, GestureReconstruction& report) {
+    constexpr double kSnrGuardDb = 0.3;
+    const std::size_t n = c.p.size();
+    auto error_of = [&c](const std::vector<Vec2>& q) {
+        double e = 0.0;
+        for (std::size_t k = 0; k < q.size(); ++k) e += dot(c.resampled[k] - q[k], c.resampled[k] - q[k]);
+        return e;
+    };
+    const double error_limit = error_of(trajectory_by_arc_length(GestureMotion(fit.gesture), n)) * std::pow(10.0, kSnrGuardDb / 10.0);
+    // Refines an edited fit, measures it and, if better, makes it the current one.
+    auto attempt = [&](Fit next) {
+        ++report.tolerance_rounds;
+        refine_targets(next, c.threshold, c.o);
+        const GestureMotion motion(next.gesture);
+        std::vector<Vec2> q = trajectory_by_arc_length(motion, kDeviationOversampling * n);
+        recon::PathDeviation d = recon::path_deviation(c.in.points, q);
+        if (!(d.max < dev.max) || error_of(trajectory_by_arc_length(motion, n)) > error_limit) return false;
+        fit = std::move(next);
+        path = std::move(q);
+        dev = std::move(d);
+        return true;
+    };
+    // First the same key points, refined to the tighter threshold: that alone fixes ends that fall short.
+    if (c.tighter) attempt(fit);
+    bool batch = true;
+    while (dev.max > c.o.tolerance && report.tolerance_rounds < c.o.tolerance_rounds) {
+        if (Clock::now() > deadline) {
+            report.tolerance_timed_out = true;
+            break;
+        }
+        const SegmentWorst w = worst_by_segment(fit, dev, path, c);
+        const std::size_t m = fit.thetas.size();
+        // The natural edit for a segment: a key point at its worst sample, or, when that sits on a key
+        // point (a corner the overlap rounds off), a larger Δt there, or else a key point beside it.
+        // The natural edit for a segment: near a key point (a corner) a larger Δt there (less overlap,
+        // a sharper corner); elsewhere, or when that cannot go higher, a new key point.
+        auto primary = [&](std::size_t i) {
+            const std::size_t a = fit.keys[i];
+            const std::size_t b = fit.keys[i + 1];
+            const std::size_t k = w.sample[i];
+            const std::size_t near = std::max(c.gap, c.o.min_segment_samples);
+            const bool near_start = k < a + near && k - a <= b - k;
+            const bool near_end = k + near > b && k - a > b - k;
+            for (const std::size_t key : {near_start ? a : b}) {
+                if (!near_start && !near_end) break;
+                if (c.can_raise(fit, key)) return Edit{Edit::Raise, key, {}};
+            }
+            if (c.can_split(fit, k)) return Edit{Edit::Split, k, w.at[i]};
+            const std::size_t beside = k - a < b - k ? a + c.gap : b - c.gap;
+            return Edit{Edit::Split, beside, c.p[beside]};
+        };
+        if (batch) {
+            std::vector<Edit> edits;
+            for (std::size_t i = 0; i < m; ++i)
+                if (w.distance[i] > 0.0) edits.push_back(primary(i));
+            Fit next = fit;
+            if (c.apply(next, edits) && attempt(std::move(next))) continue;
+            batch = false;
+            continue;
+        }
+        const auto worst = static_cast<std::size_t>(std::max_element(w.distance.begin(), w.distance.end()) - w.distance.begin());
+        const std::size_t a = fit.keys[worst];
+        const std::size_t b = fit.keys[worst + 1];
+        const std::size_t k = w.sample[worst];
+        const Vec2 at = w.at[worst];
+        const std::vector<Edit> candidates{primary(worst),
+                                           Edit{Edit::Split, k, at},
+                                           // the key point onto the input point: the resampling cuts corners of sparse polylines
+                                           Edit{Edit::Snap, k - a < b - k ? a : b, at},
+                                           Edit{Edit::Raise, a, {}},
+                                           Edit{Edit::Raise, b, {}},
+                                           Edit{Edit::Split, (a + k) / 2, c.p[(a + k) / 2]},
+                                           Edit{Edit::Split, (k + b) / 2, c.p[(k + b) / 2]},
+                                           Edit{Edit::Split, (a + b) / 2, c.p[(a + b) / 2]}};
+        bool improved = false;
+        for (std::size_t e = 0; e < candidates.size() && !improved; ++e) {
+            if (std::find(candidates.begin(), candidates.begin() + static_cast<std::ptrdiff_t>(e), candidates[e]) !=
+                candidates.begin() + static_cast<std::ptrdiff_t>(e))
+                continue;  // tried already
+            Fit next = fit;
+            if (c.apply(next, {candidates[e]})) improved = attempt(std::move(next));
+            if (report.tolerance_rounds >= c.o.tolerance_rounds) break;
+        }
+        if (!improved) break;  // nothing helps the worst point: the tolerance cannot be met this way
+        batch = true;
+    }
+}
+
 StrokeResult reconstruct_stroke(const std::vector<Vec2>& input, double spacing, const std::vector<double>& kernel,
-                                const std::vector<double>& fine_kernel, double dot_length, const ReconstructOptions& o) {
+                                const std::vector<double>& fine_kernel, double dot_length, Clock::time_point deadline,
+                                const ReconstructOptions& o, std::vector<double>& distances) {
     const double length = recon::polyline_length(input);
-    if (!(length > 0.0)) return dot_gesture(input.front(), dot_length, o);
+    if (!(length > 0.0)) {
+        StrokeResult r = dot_gesture(input.front(), dot_length, o);
+        const std::vector<Vec2> path = trajectory_by_arc_length(GestureMotion(r.gesture), 16);
+        recon::PathDeviation dev = recon::path_deviation(input, path);
+        r.report.max_deviation = dev.max;
+        r.report.p99_deviation = dev.p99;
+        r.report.tolerance_met = o.tolerance <= 0.0 || dev.max <= o.tolerance;
+        distances.insert(distances.end(), dev.distances.begin(), dev.distances.end());
+        return r;
+    }
     Bounds box;
     for (const Vec2 q : input) box.add(q);
     const double diagonal = std::max(box.diagonal(), 1e-300);
@@ -139,7 +478,11 @@ StrokeResult reconstruct_stroke(const std::vector<Vec2>& input, double spacing, 
     const double spread_max = o.sharp_spread_ratio * spread0;
     const std::vector<double> spreads =
         recon::em_peak_spreads(sharp, interior, spread0, 2.0 * spread_max, o.em_iterations, o.em_tolerance);
-    Gesture& g = r.gesture;
+    Fit fit;
+    fit.keys = seg.keys;
+    for (const std::size_t k : seg.keys) fit.wanted.push_back(p[k]);
+    fit.thetas = seg.thetas;
+    Gesture& g = fit.gesture;
     g.targets.reserve(m + 1);
     for (const std::size_t k : seg.keys) g.targets.push_back(p[k]);
     for (std::size_t i = 0; i < m; ++i) {
@@ -151,69 +494,39 @@ StrokeResult reconstruct_stroke(const std::vector<Vec2>& input, double spacing, 
         g.strokes.push_back({dt, seg.thetas[i], o.T, o.Ac});
     }
 
-    // (v) Move the targets until the output key points sit on the input key points (and, optionally,
-    // correct each θ by how much the output's arc between them differs from the input's).
-    std::vector<Vec2> wanted;
-    for (const std::size_t k : seg.keys) wanted.push_back(p[k]);
-    r.report.key_points = wanted;
-    const double threshold = o.refine_mse * diagonal * diagonal;
-    Gesture best = g;
-    double best_score = std::numeric_limits<double>::infinity();
-    std::size_t worse = 0;
-    std::vector<Vec2> at(m + 1);
-    constexpr std::size_t kArcSamples = 9;  // output samples per segment for its arc fit
-    std::vector<double> arc_times(m * kArcSamples);
-    std::vector<Vec2> arc_pos(arc_times.size()), arc_vel(arc_times.size());
-    std::vector<double> theta_error(m, 0.0);
-    for (std::size_t it = 0;; ++it) {
-        const GestureMotion motion(g);
-        const std::vector<double> times = motion.key_point_times();
-        for (std::size_t i = 0; i <= m; ++i) at[i] = motion.position(times[i]);
-        double mse = 0.0;
-        for (std::size_t i = 0; i <= m; ++i) {
-            const Vec2 e = wanted[i] - at[i];
-            mse += dot(e, e);
-        }
-        mse /= static_cast<double>(m + 1);
-        double worst_theta = 0.0;
-        if (o.refine_theta) {
-            for (std::size_t i = 0; i < m; ++i)
-                for (std::size_t j = 0; j < kArcSamples; ++j)
-                    arc_times[i * kArcSamples + j] = times[i] + (times[i + 1] - times[i]) * static_cast<double>(j) / (kArcSamples - 1);
-            motion.evaluate(arc_times, arc_pos, arc_vel);
-            for (std::size_t i = 0; i < m; ++i) {
-                const recon::ArcFit out = recon::fit_arc(std::span<const Vec2>(arc_pos).subspan(i * kArcSamples, kArcSamples));
-                theta_error[i] = seg.thetas[i] - out.theta;
-                worst_theta = std::max(worst_theta, std::abs(theta_error[i]));
-            }
-        }
-        // One score for both errors: key points in diagonals², angles in (tolerance units)² × threshold.
-        const double angle_term = o.refine_theta ? std::pow(worst_theta / o.refine_theta_tolerance, 2) * threshold : 0.0;
-        const double score = mse + angle_term;
-        if (score < best_score) {
-            best_score = score;
-            best = g;
-            r.report.iterations = it;
-            r.report.key_point_rms = std::sqrt(mse);
-            worse = 0;
-        } else if (++worse >= 3) {
-            break;  // diverging: keep the best plan seen
-        }
-        const bool done = mse < threshold && (!o.refine_theta || worst_theta < o.refine_theta_tolerance);
-        if (done || it >= o.refine_iterations) break;
-        for (std::size_t i = 0; i <= m; ++i) g.targets[i] += wanted[i] - at[i];
-        if (o.refine_theta)
-            for (std::size_t i = 0; i < m; ++i) {
-                // Bounded around the fitted angle: on short, heavily overlapped strokes the output's
-                // arc is ill-defined and an unbounded correction would curl the stroke into a loop.
-                const double lo = seg.thetas[i] - o.refine_theta_range;
-                const double hi = seg.thetas[i] + o.refine_theta_range;
-                g.strokes[i].theta = std::clamp(std::clamp(g.strokes[i].theta + theta_error[i], lo, hi), -kThetaLimit, kThetaLimit);
-            }
+    // (v) Target (and θ) refinement.
+    refine_targets(fit, o.refine_mse * diagonal * diagonal, o);
+    std::vector<Vec2> path = trajectory_by_arc_length(GestureMotion(fit.gesture), kDeviationOversampling * p.size());
+
+    // Deviation from the input (always), then refinement towards the tolerance (when one is set).
+    const DenseInput in = dense_input(input, length / static_cast<double>(count - 1));
+    recon::PathDeviation dev = recon::path_deviation(in.points, path);
+    r.report.initial_max_deviation = dev.max;
+    if (o.tolerance > 0.0 && dev.max > o.tolerance) {
+        const auto by_factor = static_cast<std::size_t>(o.tolerance_stroke_factor * static_cast<double>(m));
+        const ToleranceContext context{
+            p, r.report.resampled, in,
+            // Tolerance splits may come closer than the detector's min_segment_samples: that is their point.
+            std::max<std::size_t>(2, o.min_segment_samples / 4),
+            std::max({m, by_factor, input.size() / 2}),
+            // Key points must land well within the tolerance too (the default threshold allows 1e-3 ×
+            // the diagonal, which is how far a straight stroke's asymptotic end falls short).
+            std::min(o.refine_mse * diagonal * diagonal, std::pow(0.25 * o.tolerance, 2)),
+            std::pow(0.25 * o.tolerance, 2) < o.refine_mse * diagonal * diagonal, o};
+        meet_tolerance(fit, path, dev, context, deadline, r.report);
     }
-    r.gesture = std::move(best);
-    r.report.strokes = m;
-    r.report.reconstructed = trajectory_by_arc_length(GestureMotion(r.gesture), p.size());
+
+    r.report.key_points = fit.wanted;
+    r.report.iterations = fit.iterations;
+    r.report.key_point_rms = fit.key_point_rms;
+    r.report.strokes = fit.thetas.size();
+    r.report.added_strokes = fit.thetas.size() - m;
+    r.report.max_deviation = dev.max;
+    r.report.p99_deviation = dev.p99;
+    r.report.tolerance_met = o.tolerance <= 0.0 || dev.max <= o.tolerance;
+    r.report.reconstructed = trajectory_by_arc_length(GestureMotion(fit.gesture), p.size());
+    r.gesture = std::move(fit.gesture);
+    distances.insert(distances.end(), dev.distances.begin(), dev.distances.end());
     return r;
 }
 
@@ -251,6 +564,12 @@ void validate(const ReconstructOptions& o) {
     positive(o.T, "T");
     if (!(o.Ac > 0.0 && o.Ac < 1.0)) throw InputError("reconstruction option 'Ac' must lie in (0, 1)");
     positive(o.dot_length, "dot_length");
+    if (!std::isfinite(o.tolerance) || o.tolerance < 0.0)
+        throw InputError("reconstruction option 'tolerance' must be a finite number >= 0 (0: no tolerance)");
+    positive(o.tolerance_stroke_factor, "tolerance_stroke_factor");
+    positive(o.tolerance_time_limit, "tolerance_time_limit");
+    if (!std::isfinite(o.tolerance_dt_max) || o.tolerance_dt_max < 0.0)
+        throw InputError("reconstruction option 'tolerance_dt_max' must be a finite number >= 0");
 }
 
 ReconstructionResult reconstruct(const Trace& trace, const ReconstructOptions& o) {
@@ -275,6 +594,9 @@ ReconstructionResult reconstruct(const Trace& trace, const ReconstructOptions& o
     const std::vector<double> fine_kernel = recon::hann_kernel(std::max<std::size_t>(o.hann_window / 4, 1));
 
     ReconstructionResult result;
+    result.tolerance = o.tolerance;
+    std::vector<double> distances;  // every gesture's pooled deviations, for the overall 99th percentile
+    const auto deadline = Clock::now() + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(o.tolerance_time_limit));
     double signal = 0.0;
     double noise = 0.0;
     Vec2 mean{};
@@ -284,7 +606,7 @@ ReconstructionResult reconstruct(const Trace& trace, const ReconstructOptions& o
         for (const Vec2 q : strokes[s]) box.add(q);
         double spacing = o.spacing;
         if (spacing <= 0.0) spacing = std::max(box.diagonal() / o.samples_per_diagonal, trace_diag / o.max_samples_per_trace_diagonal);
-        StrokeResult r = reconstruct_stroke(strokes[s], spacing, kernel, fine_kernel, dot_length, o);
+        StrokeResult r = reconstruct_stroke(strokes[s], spacing, kernel, fine_kernel, dot_length, deadline, o, distances);
         GestureReconstruction& rep = r.report;
         if (!rep.dot) {
             Vec2 m{};
@@ -306,6 +628,10 @@ ReconstructionResult reconstruct(const Trace& trace, const ReconstructOptions& o
         result.iterations += rep.iterations;
         result.max_iterations = std::max(result.max_iterations, rep.iterations);
         result.strokes += rep.strokes;
+        result.added_strokes += rep.added_strokes;
+        result.max_deviation = std::max(result.max_deviation, rep.max_deviation);
+        result.initial_max_deviation = std::max(result.initial_max_deviation, rep.initial_max_deviation);
+        result.tolerance_met = result.tolerance_met && rep.tolerance_met;
         result.plan.gestures.push_back(std::move(r.gesture));
         result.gestures.push_back(std::move(rep));
     }
@@ -317,6 +643,7 @@ ReconstructionResult reconstruct(const Trace& trace, const ReconstructOptions& o
         }
     }
     result.snr_t_db = snr_db(signal, noise);
+    result.p99_deviation = recon::quantile_of(distances, 0.99);
     validate(result.plan);
     return result;
 }
