@@ -11,11 +11,12 @@
 namespace ductus::motion {
 namespace {
 
-double point_segment_distance(Vec2 p, Vec2 a, Vec2 b) {
+double point_segment_distance2(Vec2 p, Vec2 a, Vec2 b) {
     const Vec2 ab = b - a;
     const double len2 = dot(ab, ab);
     const double f = len2 > 0.0 ? std::clamp(dot(p - a, ab) / len2, 0.0, 1.0) : 0.0;
-    return distance(p, a + f * ab);
+    const Vec2 d = p - (a + f * ab);
+    return dot(d, d);
 }
 
 /// Segments of a set of polylines binned on a uniform grid (compressed rows: cell → segment ids).
@@ -35,9 +36,11 @@ public:
             }
         }
         const double w = std::max(hi.x - lo.x, 1e-9), h = std::max(hi.y - lo.y, 1e-9);
-        // About as many cells as segments (plus length in cells), at most 4M cells.
-        cell_ = std::max({std::sqrt(w * h / std::max<double>(1.0, static_cast<double>(total))), length / 4e6, 0.05,
-                          std::sqrt(w * h / 4e6)});
+        // A cell crossed by a few segments on average: ≈ 3·area/length for dense hatching, no more
+        // cells than segments for sparse drawings, at most 16M cells.
+        const double sparse = std::sqrt(w * h / std::max<double>(1.0, static_cast<double>(total)));
+        const double dense = length > 0.0 ? 3.0 * w * h / length : sparse;
+        cell_ = std::max({std::min(sparse, dense), 0.01, std::sqrt(w * h / 16e6)});
         nx_ = static_cast<std::int64_t>(std::floor(w / cell_)) + 1;
         ny_ = static_cast<std::int64_t>(std::floor(h / cell_)) + 1;
         std::vector<std::pair<std::int64_t, std::uint32_t>> pairs;
@@ -66,11 +69,12 @@ public:
     /// Distance from p to the nearest segment: rings of cells outward until no closer one can exist.
     [[nodiscard]] double nearest(Vec2 p) const {
         const auto [cx, cy] = coords(p);
-        double best = std::numeric_limits<double>::infinity();
+        double best2 = std::numeric_limits<double>::infinity();
         const std::int64_t max_ring = std::max(nx_, ny_) + 1;
         for (std::int64_t r = 0; r <= max_ring; ++r) {
             // Segments were binned by points every half cell, so one extra ring covers what they clip.
-            if (best < (static_cast<double>(r) - 1.0) * cell_) break;
+            const double reach = (static_cast<double>(r) - 1.0) * cell_;
+            if (reach > 0.0 && best2 < reach * reach) break;
             for (std::int64_t y = cy - r; y <= cy + r; ++y) {
                 if (y < 0 || y >= ny_) continue;
                 const bool edge_row = y == cy - r || y == cy + r;
@@ -78,13 +82,13 @@ public:
                     if (x >= 0 && x < nx_) {
                         const auto c = static_cast<std::size_t>(y * nx_ + x);
                         for (std::size_t i = start_[c]; i < start_[c + 1]; ++i)
-                            best = std::min(best, point_segment_distance(p, segs_[ids_[i]].first, segs_[ids_[i]].second));
+                            best2 = std::min(best2, point_segment_distance2(p, segs_[ids_[i]].first, segs_[ids_[i]].second));
                     }
                     if (r == 0) break;
                 }
             }
         }
-        return best;
+        return std::sqrt(best2);
     }
 
 private:

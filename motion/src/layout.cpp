@@ -85,7 +85,7 @@ LayoutResult layout_placed(const Trajectory& input, const MachineProfile& m, con
 }
 
 std::vector<PlacedGesture> layout(const Trajectory& input, const MachineProfile& m, const LayoutOptions& o) {
-    return layout_placed(input, m, o).gestures;
+    return layout_placed(input, m, o, true).gestures;  // placement only: refusing is the envelope guard's job
 }
 
 std::size_t guard_envelope(std::vector<PlacedGesture>& gestures, const MachineProfile& m, bool clip, double slack_mm) {

@@ -55,6 +55,23 @@ nlohmann::json compile_one(const std::string& path, const std::string& machine, 
             {"peak_rss_mb", peak_rss_mb()}};
 }
 
+/// As drawn, or fitted when the machine refuses it as drawn (the row says which and why).
+nlohmann::json compile_as_drawn_or_fitted(const std::string& path, const std::string& machine) {
+    LayoutFlags layout;
+    try {
+        return compile_one(path, machine, layout);
+    } catch (const InputError& e) {
+        layout.fit = "page";
+        try {
+            nlohmann::json row = compile_one(path, machine, layout);
+            row["as_drawn_refused"] = e.what();
+            return row;
+        } catch (const InputError& e2) {
+            return {{"machine", machine}, {"refused", e2.what()}};
+        }
+    }
+}
+
 void run_geometry_bench(const std::vector<std::string>& args) {
     std::vector<std::string> files;
     std::string survey;
@@ -78,19 +95,7 @@ void run_geometry_bench(const std::vector<std::string>& args) {
         for (const auto& p : svgs)
             for (const char* machine : {"axidraw", "grbl-servo"}) {
                 nlohmann::json row{{"file", p.filename().string()}};
-                LayoutFlags layout;
-                try {
-                    row.update(compile_one(p.string(), machine, layout));
-                } catch (const InputError& e) {
-                    // Not plottable as drawn here (too large, or nothing to draw): fitted, if at all.
-                    layout.fit = "page";
-                    try {
-                        row.update(compile_one(p.string(), machine, layout));
-                        row["as_drawn_refused"] = e.what();
-                    } catch (const InputError& e2) {
-                        row["refused"] = e2.what();
-                    }
-                }
+                row.update(compile_as_drawn_or_fitted(p.string(), machine));
                 if (row.contains("input_deviation_mm") && row["input_deviation_mm"].get<double>() > worst) {
                     worst = row["input_deviation_mm"].get<double>();
                     worst_file = row["file"].get<std::string>() + " on " + machine;
@@ -109,8 +114,8 @@ void run_geometry_bench(const std::vector<std::string>& args) {
     nlohmann::json results = nlohmann::json::array();
     for (const std::string& f : files) {
         nlohmann::json row{{"file", std::filesystem::path(f).filename().string()}};
-        row["ebb"] = compile_one(f, "axidraw", LayoutFlags{});
-        row["gcode"] = compile_one(f, "grbl-servo", LayoutFlags{});
+        row["ebb"] = compile_as_drawn_or_fitted(f, "axidraw");
+        row["gcode"] = compile_as_drawn_or_fitted(f, "grbl-servo");
         results.push_back(std::move(row));
     }
     out["files"] = results;

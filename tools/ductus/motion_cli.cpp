@@ -187,13 +187,13 @@ PreparedInput prepare_input(const std::string& path, const motion::MachineProfil
                                                          format != DrawingFormat::Gml && format != DrawingFormat::Json000000book);
     in.geometry = exact ? "exact" : "sigma";
     in.options.layout.slack_mm = geometry.tolerance;
+    // Speeds and tolerances are in plotted millimetres: find the placement's scale first.
+    std::vector<Vec2> points;
+    for (const auto& l : in.reference) points.insert(points.end(), l.begin(), l.end());
+    const auto bounds = motion::rotated_bounds(points, in.options.layout.rotation_deg);
+    double scale = 1.0;
+    if (bounds) scale = motion::place_drawing(*bounds, m, in.options.layout, geometry.tolerance, true).scale;
     if (exact) {
-        // The bells are sized in plotted millimetres: find the placement's scale first.
-        std::vector<Vec2> points;
-        for (const auto& l : in.reference) points.insert(points.end(), l.begin(), l.end());
-        const auto bounds = motion::rotated_bounds(points, in.options.layout.rotation_deg);
-        double scale = 1.0;
-        if (bounds) scale = motion::place_drawing(*bounds, m, in.options.layout, geometry.tolerance, true).scale;
         PathTimingOptions t = machine_path_timing(m, geometry.speed);
         t.peak_speed /= scale;
         t.acceleration /= scale;
@@ -204,7 +204,11 @@ PreparedInput prepare_input(const std::string& path, const motion::MachineProfil
         in.options.derivative_window_s = 0.01;
     } else {
         if (geometry.speed > 0.0) throw InputError("--speed applies to --geometry exact (ΣΛ strokes keep their own timing)");
-        in.trajectory = sample_plan(reconstruct(trace).plan, rate_hz);
+        // Strokes are added and refined until the ΣΛ path is within the tolerance of the input
+        // (measured again on the program; what cannot be met is reported there).
+        ReconstructOptions ro_sigma;
+        ro_sigma.tolerance = geometry.tolerance / scale;
+        in.trajectory = sample_plan(reconstruct(trace, ro_sigma).plan, rate_hz);
     }
     return in;
 }

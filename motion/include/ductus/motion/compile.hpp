@@ -37,6 +37,7 @@ struct PlacedGesture {
 
 /// Splits a trajectory into pen-down gestures (by `segment` and pen state) and places them:
 /// every sample's position and velocity in machine mm, times relative to each gesture's start.
+/// Never refuses a drawing that does not fit (guard_envelope does).
 std::vector<PlacedGesture> layout(const Trajectory& input, const MachineProfile& m, const LayoutOptions& o);
 
 struct LayoutResult {
