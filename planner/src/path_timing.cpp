@@ -64,21 +64,18 @@ SpeedBell::SpeedBell(double asymmetry) {
     }
 }
 
-double SpeedBell::speed(double u) const {
-    if (!(u > 0.0) || u >= 1.0) return 0.0;
+double SpeedBell::lookup(const std::vector<double>& table, double u) {
     const double x = u * static_cast<double>(kTable - 1);
-    const auto i = static_cast<std::size_t>(x);
+    const auto i = std::min(static_cast<std::size_t>(x), kTable - 2);
     const double f = x - static_cast<double>(i);
-    return b_[i] + f * (b_[i + 1] - b_[i]);
+    return table[i] + f * (table[i + 1] - table[i]);
 }
+
+double SpeedBell::speed(double u) const { return !(u > 0.0) || u >= 1.0 ? 0.0 : lookup(b_, u); }
 
 double SpeedBell::progress(double u) const {
     if (!(u > 0.0)) return 0.0;
-    if (u >= 1.0) return 1.0;
-    const double x = u * static_cast<double>(kTable - 1);
-    const auto i = static_cast<std::size_t>(x);
-    const double f = x - static_cast<double>(i);
-    return cum_[i] + f * (cum_[i + 1] - cum_[i]);
+    return u >= 1.0 ? 1.0 : lookup(cum_, u);
 }
 
 double SpeedBell::time_at(double p) const {

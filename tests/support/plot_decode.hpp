@@ -105,6 +105,33 @@ inline Polylines decode_gcode_servo(const std::string& text, double down_s) {
     return out;
 }
 
+/// Pen-down polylines in machine mm of G-code for a Z-axis pen that is down below `down_below` mm.
+inline Polylines decode_gcode_z(const std::string& text, double down_below) {
+    Polylines out;
+    Vec2 at{};
+    bool down = false;
+    std::istringstream in(text);
+    std::string line;
+    while (std::getline(in, line)) {
+        if (const auto semi = line.find(';'); semi != std::string::npos) line.resize(semi);
+        std::istringstream words(line);
+        std::string w;
+        Vec2 to = at;
+        while (words >> w) {
+            const double v = w.size() > 1 ? std::atof(w.c_str() + 1) : 0.0;
+            if (w[0] == 'X') to.x = v;
+            else if (w[0] == 'Y') to.y = v;
+            else if (w[0] == 'Z') {
+                down = v < down_below;
+                if (down) out.push_back({at});
+            }
+        }
+        if (to != at && down) out.back().push_back(to);
+        at = to;
+    }
+    return out;
+}
+
 /// The SVG's own geometry in page mm (origin top-left, y down), flattened finely by the reader.
 inline Polylines svg_page_geometry(const std::string& path) {
     DrawingReadOptions o;

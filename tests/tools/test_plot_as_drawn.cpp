@@ -103,31 +103,43 @@ TEST_CASE("the F lands the right way up on every machine kind", "[cli][page]") {
     SECTION("polargraph, fitted to its work area: the top bar is higher than the middle bar") {
         compile_json(f + " --machine marlin-polargraph --fit page -o " + dir.file("f.gcode"));
         const std::string g = slurp(dir.file("f.gcode"));
-        // Marlin's polargraph takes Cartesian X/Y, y up the wall; the pen is a Z axis.
-        Polylines p;
-        Vec2 at{};
-        bool down = false;
-        std::istringstream in(g);
-        std::string line;
-        while (std::getline(in, line)) {
-            const bool z = line.find(" Z") != std::string::npos;
-            if (z) {
-                down = std::atof(line.substr(line.find(" Z") + 2).c_str()) < 1.0;
-                if (down) p.push_back({at});
-                continue;
-            }
-            Vec2 to = at;
-            if (const auto x = line.find(" X"); x != std::string::npos) to.x = std::atof(line.c_str() + x + 2);
-            if (const auto y = line.find(" Y"); y != std::string::npos) to.y = std::atof(line.c_str() + y + 2);
-            if (to != at && down) p.back().push_back(to);
-            at = to;
-        }
+        // Marlin's polargraph takes Cartesian X/Y, y up the wall; the pen is a Z axis (down at 0, up at 2).
+        const Polylines p = decode_gcode_z(g, 1.0);
         REQUIRE(p.size() == 2);
         const double top_y = p[0].back().y, mid_y = p[1].back().y;
         CHECK(top_y > mid_y);                       // +y is up the wall
         CHECK(p[0].back().x > p[0].front().x);      // the bar points right
         CHECK(p[1].back().x < p[0].back().x);       // the middle bar is shorter
     }
+}
+
+TEST_CASE("the F lands the right way up on a SCARA arm, decoded through its own forward kinematics", "[cli][page]") {
+    TempDir dir;
+    const std::string f = dir.file("f.svg");
+    std::ofstream(f) << kF;
+    compile_json(f + " --machine scara --fit page -o " + dir.file("f.csv"));
+    // Set-points t,q1,q2,pen; the scara preset: shoulder at the origin, links 150 + 150 mm, so
+    // x = L1 cos q1 + L2 cos(q1 + q2), y = L1 sin q1 + L2 sin(q1 + q2) (DESIGN §6).
+    std::istringstream in(slurp(dir.file("f.csv")));
+    std::string line;
+    std::getline(in, line);
+    CHECK(line == "t,q1,q2,pen");
+    Polylines p;
+    bool was_down = false;
+    while (std::getline(in, line)) {
+        const auto v = split_fields(line, ',');
+        REQUIRE(v.size() == 4);
+        const double q1 = std::atof(v[1].c_str()), q2 = std::atof(v[2].c_str());
+        const bool down = v[3] == "1";
+        const Vec2 at{150 * std::cos(q1) + 150 * std::cos(q1 + q2), 150 * std::sin(q1) + 150 * std::sin(q1 + q2)};
+        if (down && !was_down) p.emplace_back();
+        if (down) p.back().push_back(at);
+        was_down = down;
+    }
+    REQUIRE(p.size() == 2);
+    CHECK(p[0].back().y > p[1].back().y);     // the top bar above the middle bar: y up, away from the base
+    CHECK(p[0].back().x > p[0].front().x);    // the bars point right
+    CHECK(p[0].front().y < p[1].front().y);   // the stem starts at the bottom
 }
 
 TEST_CASE("a drawing that does not fit is refused with its size and the options, never rescaled", "[cli][page]") {
@@ -202,4 +214,34 @@ TEST_CASE("sigma geometry reports its deviation from the input honestly", "[cli]
         return e;
     }());
     CHECK(sigma["input_deviation_mm"].get<double>() >= measured - 0.01);
+}
+
+TEST_CASE("content not drawn as shown is reported, and --strict refuses it", "[cli][page][warnings]") {
+    TempDir dir;
+    const std::string in = dir.file("mixed.svg");
+    std::ofstream(in) << R"(<svg xmlns="http://www.w3.org/2000/svg" xmlns:inkscape="http://www.inkscape.org/namespaces/inkscape"
+     width="100mm" height="100mm" viewBox="0 0 100 100">
+  <text x="10" y="10">label</text>
+  <g inkscape:groupmode="layer" inkscape:label="notes" style="display:none"><path d="M 0 0 L 50 50" stroke="black"/></g>
+  <path d="M 10 50 L 90 50" stroke="black" fill="none" stroke-dasharray="10 10"/>
+</svg>
+)";
+    const auto r = run_ductus("compile " + in + " --machine axidraw -o " + dir.file("m.ebb") + " --json");
+    INFO(r.err);
+    REQUIRE(r.exit_code == 0);
+    CHECK_THAT(r.err, Contains("warning:") && Contains("<text>") && Contains("notes"));
+    const auto rep = nlohmann::json::parse(r.out);
+    CHECK(rep["not_drawn"]["text"] == 1);
+    CHECK(rep["not_drawn"]["hidden"] == 1);
+    // The dashes are plotted as dashes: 4 pen-down runs of 10 mm.
+    const Polylines p = decode_ebb(slurp(dir.file("m.ebb")));
+    REQUIRE(p.size() == 4);
+    for (const auto& l : p) CHECK(distance(l.front(), l.back()) == Approx(10.0).margin(0.02));
+    const auto strict = run_ductus("compile " + in + " --machine axidraw --strict -o " + dir.file("s.ebb"));
+    CHECK(strict.exit_code == 2);
+    CHECK_THAT(strict.err, Contains("--strict"));
+    CHECK(!std::filesystem::exists(dir.file("s.ebb")));
+    const auto text_only = run_ductus("compile " + kSvg + "vpype-text_element.svg --machine axidraw -o " + dir.file("t.ebb"));
+    CHECK(text_only.exit_code == 2);
+    CHECK_THAT(text_only.err, Contains("text"));
 }

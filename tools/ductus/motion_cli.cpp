@@ -180,7 +180,10 @@ PreparedInput prepare_input(const std::string& path, const motion::MachineProfil
     DrawingReadOptions ro;
     ro.svg_tolerance_mm = std::min(ro.svg_tolerance_mm, 0.25 * geometry.tolerance);
     const Trace trace = read_drawing(text, source, format, ro);
-    for (const DrawingWarning& w : trace.warnings) in.warnings.push_back(source + ": " + w.message);
+    for (const DrawingWarning& w : trace.warnings) {
+        in.warnings.push_back(source + ": " + w.message);
+        in.not_drawn.emplace_back(w.kind, w.count);
+    }
     in.options = layout.options(trace.page);
     in.reference = trace_polylines(trace);
     const bool exact = geometry.geometry == "exact" || (geometry.geometry == "auto" && !has_times(trace) &&
@@ -222,6 +225,7 @@ CompiledInput compile_input(const std::string& path, const motion::MachineProfil
     r.geometry = in.geometry;
     r.tolerance_mm = geometry.tolerance;
     r.warnings.insert(r.warnings.begin(), in.warnings.begin(), in.warnings.end());
+    r.not_drawn = in.not_drawn;
     if (!in.reference.empty()) {
         const motion::Affine2& t = r.placement.to_machine;
         for (auto& line : in.reference)

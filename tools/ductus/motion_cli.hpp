@@ -56,6 +56,7 @@ struct PreparedInput {
     std::vector<motion::Polyline> reference;  ///< the input's own path, drawing units
     std::string geometry;                     ///< exact | sigma | timed (a trajectory CSV)
     std::vector<std::string> warnings;        ///< from the reader
+    std::vector<std::pair<std::string, std::size_t>> not_drawn;  ///< the reader's counts by kind
 };
 PreparedInput prepare_input(const std::string& path, const motion::MachineProfile& m, const LayoutFlags& layout,
                             const GeometryFlags& geometry, double rate_hz);

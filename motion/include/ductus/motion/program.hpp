@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <nlohmann/json_fwd.hpp>
@@ -99,6 +100,7 @@ struct ProgramReport {
     std::optional<double> input_deviation_p99_mm;
     double tolerance_mm = 0.0;
     std::vector<std::string> warnings;            ///< what the user should know: content not drawn, tolerance missed, …
+    std::vector<std::pair<std::string, std::size_t>> not_drawn;  ///< the reader's counts by kind (text, image, clip-path, …)
 };
 
 nlohmann::json report_to_json(const ProgramReport& r);

@@ -5,6 +5,7 @@
 // pen comes to rest at each corner and moves between corners with one lognormal speed bell (the
 // ΣΛ stroke profile, DESIGN §3, with the paper's Ac = 0.1), so corners stay sharp and curves flow.
 #include <cstddef>
+#include <vector>
 
 #include "ductus/planner/trace.hpp"
 #include "ductus/planner/trajectory.hpp"
@@ -51,6 +52,7 @@ public:
 
 private:
     static constexpr std::size_t kTable = 4096;
+    static double lookup(const std::vector<double>& table, double u);  ///< linear in u ∈ [0, 1)
     std::vector<double> b_, cum_;
     double peak_ = 0.0, peak_accel_ = 0.0, peak_jerk_ = 0.0;
 };
