@@ -25,6 +25,8 @@ double junction_speed(Vec2 u1, Vec2 u2, double accel, double deviation) {
     return std::sqrt(accel * deviation * s / (1.0 - s));
 }
 
+constexpr double kMaxSamples = 2e8;  // ≈ 10 GB of samples: beyond this the input, not the machine, is wrong
+
 Vec2 unit(Vec2 v) {
     const double n = norm(v);
     return n > 0.0 ? v / n : Vec2{};
@@ -140,6 +142,11 @@ Trajectory time_path(const Trace& trace, const PathTimingOptions& o, PathTimingS
                 if (std::isfinite(vertex_speed[i]))
                     dur = std::max(dur, len * bell.speed(bell.time_at((arc[i] - arc[i0]) / len)) / vertex_speed[i]);
             ++st.bells;
+            st.drawing_s += dur;
+            if (st.drawing_s * o.rate_hz > kMaxSamples)
+                throw InputError("path timing: the drawing would last " + std::to_string(st.drawing_s) + " s pen down at " +
+                                 std::to_string(o.rate_hz) + " Hz, more than " + std::to_string(kMaxSamples) +
+                                 " samples (a peak speed far too low for its size?)");
             // Sample times: the rate grid, every vertex at its own time, and the end.
             times.clear();
             const auto n = static_cast<std::size_t>(std::floor(dur * o.rate_hz));
@@ -184,7 +191,6 @@ Trajectory time_path(const Trace& trace, const PathTimingOptions& o, PathTimingS
             if (out.samples.back().t < clock + dur) out.samples.push_back({clock + dur, pts[i1], true, {}, segment});
             else out.samples.back().position = pts[i1];
             clock += dur;
-            st.drawing_s += dur;
         }
     }
     if (stats) *stats = st;
