@@ -440,6 +440,7 @@ double ebb_servo_percent(double position) { return (position - 9855.0) * 100.0 /
 std::vector<std::string> preset_names() {
     std::vector<std::string> names;
     for (const auto& p : detail::preset_texts()) names.emplace_back(p.name);
+    std::sort(names.begin(), names.end());  // by name, so "axidraw" comes before its other models (file order has "axidraw-a1.json" first)
     return names;
 }
 
