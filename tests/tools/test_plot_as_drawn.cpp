@@ -66,7 +66,7 @@ TEST_CASE("an SVG compiled for a GRBL plotter has Y = page height − y", "[cli]
     TempDir dir;
     // (vpype-multilayer.svg draws below its page's bottom edge: on a GRBL plotter, whose origin is
     // that edge, it is refused as drawn.)
-    for (const char* name : {"axidraw-trivial.svg", "vpype-cmyk_file1.svg", "axidraw-hatch_fill_tests.svg"}) {
+    for (const char* name : {"axidraw-trivial.svg", "vpype-cmyk_file1.svg", "axidraw-hatch_fill_tests.svg", "axidraw-page_size_demo.svg"}) {
         const std::string in = kSvg + name;
         const std::string out = dir.file("out.gcode");
         compile_json(in + " --machine grbl-servo -o " + out);
