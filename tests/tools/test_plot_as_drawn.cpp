@@ -155,6 +155,10 @@ TEST_CASE("a drawing that does not fit is refused with its size and the options,
     // Scaled only when asked.
     const auto fit = compile_json(kSvg + "vpype-voronoi.svg --machine axidraw --fit page -o " + dir.file("v.ebb"));
     CHECK(fit["page"]["scale"].get<double>() < 1.0);
+    // Enlarged, its curves are flattened finer: still within the tolerance at plotted size.
+    const auto big = compile_json(kSvg + "vpype-cmyk_file1.svg --machine axidraw --fit page -o " + dir.file("c.ebb"));
+    CHECK(big["page"]["scale"].get<double>() > 2.5);
+    CHECK(big["input_deviation_mm"].get<double>() <= 0.1);
 }
 
 TEST_CASE("a portrait A4 page is turned to fit a landscape machine, and says so", "[cli][page]") {

@@ -164,6 +164,7 @@ PreparedInput prepare_input(const std::string& path, const motion::MachineProfil
         in.reference = trajectory_polylines(in.trajectory);
         in.geometry = "timed";
         in.options = layout.options();
+        in.options.layout.slack_mm = geometry.tolerance;
         return in;
     }
     const DrawingFormat format = detect_drawing_format(path == "-" ? std::string_view{} : std::string_view{path}, text);
@@ -179,7 +180,7 @@ PreparedInput prepare_input(const std::string& path, const motion::MachineProfil
     }
     DrawingReadOptions ro;
     ro.svg_tolerance_mm = std::min(ro.svg_tolerance_mm, 0.25 * geometry.tolerance);
-    const Trace trace = read_drawing(text, source, format, ro);
+    Trace trace = read_drawing(text, source, format, ro);
     for (const DrawingWarning& w : trace.warnings) {
         in.warnings.push_back(source + ": " + w.message);
         in.not_drawn.emplace_back(w.kind, w.count);
@@ -196,6 +197,12 @@ PreparedInput prepare_input(const std::string& path, const motion::MachineProfil
     const auto bounds = motion::rotated_bounds(points, in.options.layout.rotation_deg);
     double scale = 1.0;
     if (bounds) scale = motion::place_drawing(*bounds, m, in.options.layout, geometry.tolerance, true).scale;
+    if (format == DrawingFormat::Svg && scale > 1.0) {
+        // Enlarged: flatten the curves again, finer by the scale, so they stay within the tolerance on paper.
+        ro.svg_tolerance_mm /= scale;
+        trace = read_drawing(text, source, format, ro);
+        in.reference = trace_polylines(trace);
+    }
     if (exact) {
         PathTimingOptions t = machine_path_timing(m, geometry.speed);
         t.peak_speed /= scale;
