@@ -163,7 +163,14 @@ TEST_CASE("a drawing that does not fit is refused with its size and the options,
 
 TEST_CASE("a portrait A4 page is turned to fit a landscape machine, and says so", "[cli][page]") {
     TempDir dir;
-    const std::string in = kSvg + "vpype-two_layers_a4.svg";
+    // A portrait A4 page (210 × 297 mm) drawn down to 280 mm: taller than the AxiDraw's 218 mm.
+    const std::string in = dir.file("a4.svg");
+    std::ofstream(in) << R"(<svg xmlns="http://www.w3.org/2000/svg" width="210mm" height="297mm" viewBox="0 0 210 297">
+<path d="M 20 280 L 20 20 L 120 20" fill="none" stroke="black"/>
+<path d="M 20 150 L 90 150" fill="none" stroke="black"/>
+<circle cx="150" cy="240" r="30" fill="none" stroke="black"/>
+</svg>
+)";
     const auto r = run_ductus("compile " + in + " --machine axidraw -o " + dir.file("a4.ebb") + " --json");
     INFO(r.err);
     REQUIRE(r.exit_code == 0);
@@ -174,9 +181,14 @@ TEST_CASE("a portrait A4 page is turned to fit a landscape machine, and says so"
     Polylines expected = svg_page_geometry(in);
     for (auto& l : expected)
         for (Vec2& p : l) p = {297.0 - p.y, p.x};
-    check_within(decode_ebb(slurp(dir.file("a4.ebb"))), expected, 0.1, "two_layers_a4 turned");
+    check_within(decode_ebb(slurp(dir.file("a4.ebb"))), expected, 0.1, "A4 portrait turned");
     const auto refused = run_ductus("compile " + in + " --machine axidraw --no-auto-rotate -o " + dir.file("b.ebb"));
     CHECK(refused.exit_code == 2);
+    CHECK_THAT(refused.err, Contains("does not fit"));
+    // vpype's two A4 layers are such a page too.
+    const auto two = compile_json(kSvg + "vpype-two_layers_a4.svg --machine axidraw -o " + dir.file("two.ebb"));
+    CHECK(two["page"]["rotated"] == true);
+    CHECK(two["input_deviation_mm"].get<double>() <= 0.1);
 }
 
 TEST_CASE("page options: paper sizes, position and alignment", "[cli][page]") {
