@@ -214,11 +214,12 @@ Placement place_rotated(const Box2& bounds, const MachineProfile& m, const PageO
     Attempt first = place_on(bounds, m, o, paper, slack_mm);
     if (first.fits) return first.p;
     if (o.auto_rotate && o.orientation == Orientation::as_given && !o.position) {
-        // As axicli does: a page that only fits turned is plotted turned, 90° clockwise seen from the
-        // front (its top edge along the machine's right side), and the user is told.
+        // As axicli does by default (auto_rotate_ccw): a page that only fits turned is plotted turned
+        // 90° counter-clockwise seen from the front (its top edge along the machine's left side), and
+        // the user is told.
         const PaperSize rp{paper.name, paper.height_mm, paper.width_mm, paper.is_work_area};
         Attempt second = place_on(bounds, m, o, paper, slack_mm);  // the same placement on the paper, then turned
-        const Affine2 turn = translate(paper.height_mm, 0).after(Affine2{0, 1, -1, 0, 0, 0});  // (x, y) → (H − y, x)
+        const Affine2 turn = translate(0, paper.width_mm).after(Affine2{0, -1, 1, 0, 0, 0});  // (x, y) → (y, W − x)
         Placement& p = second.p;
         p.paper = rp;
         p.to_page = turn.after(p.to_page);
@@ -228,7 +229,7 @@ Placement place_rotated(const Box2& bounds, const MachineProfile& m, const PageO
         p.rotated = true;
         if (inside(p.drawing_machine, m.work_area, slack_mm)) {
             p.notes.push_back("the " + mm(paper.width_mm) + " × " + mm(paper.height_mm) +
-                              " mm page is turned 90° clockwise to fit the machine (--portrait or --landscape to choose)");
+                              " mm page is turned 90° counter-clockwise to fit the machine, as axicli does (--portrait or --landscape to choose)");
             return p;
         }
     }

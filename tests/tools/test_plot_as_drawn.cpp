@@ -177,10 +177,11 @@ TEST_CASE("a portrait A4 page is turned to fit a landscape machine, and says so"
     const auto rep = nlohmann::json::parse(r.out);
     CHECK(rep["page"]["rotated"] == true);
     CHECK_THAT(r.err, Contains("turned 90°"));
-    // Turned clockwise seen from the front: page point (x, y) on the 210 × 297 sheet goes to (297 − y, x).
+    // Turned counter-clockwise seen from the front, as axicli's auto-rotation: page point (x, y) on
+    // the 210 × 297 sheet goes to (y, 210 − x) on the 297 × 210 one.
     Polylines expected = svg_page_geometry(in);
     for (auto& l : expected)
-        for (Vec2& p : l) p = {297.0 - p.y, p.x};
+        for (Vec2& p : l) p = {p.y, 210.0 - p.x};
     check_within(decode_ebb(slurp(dir.file("a4.ebb"))), expected, 0.1, "A4 portrait turned");
     const auto refused = run_ductus("compile " + in + " --machine axidraw --no-auto-rotate -o " + dir.file("b.ebb"));
     CHECK(refused.exit_code == 2);
