@@ -5,6 +5,7 @@
 #include <span>
 #include <vector>
 
+#include "ductus/planner/polyline_distance.hpp"
 #include "ductus/planner/vec2.hpp"
 
 namespace ductus::recon {
@@ -53,31 +54,8 @@ std::vector<double> em_peak_spreads(std::span<const double> s, std::span<const s
                                     double initial_spread, double max_spread, std::size_t iterations,
                                     double tolerance);
 
-/// Exact distance from query points to a polyline, through a uniform grid of its segments (each
-/// segment is listed in every cell it passes through), so a query costs about the segments near it
-/// rather than all of them. A single point is a polyline of one degenerate segment.
-class PolylineDistance {
-public:
-    /// Throws std::invalid_argument for an empty polyline.
-    explicit PolylineDistance(std::span<const Vec2> polyline);
-
-    struct Nearest {
-        double distance = 0.0;
-        std::size_t segment = 0;  ///< index i of the segment (points i, i + 1) holding the nearest point
-        double fraction = 0.0;    ///< where on that segment, in [0, 1]
-    };
-    [[nodiscard]] Nearest nearest(Vec2 q) const;
-    [[nodiscard]] double distance(Vec2 q) const { return nearest(q).distance; }
-
-private:
-    std::vector<Vec2> points_;
-    Vec2 origin_{};
-    double cell_ = 1.0;
-    std::ptrdiff_t columns_ = 1;
-    std::ptrdiff_t rows_ = 1;
-    std::vector<std::size_t> cell_start_;  ///< CSR layout: segments of cell c are entries [start[c], start[c + 1])
-    std::vector<std::size_t> entries_;
-};
+/// The point-to-polyline distance grid (polyline_distance.hpp), under its reconstruction name.
+using ductus::PolylineDistance;
 
 /// Two-sided deviation between two polylines: the distance of every vertex of `path` to the polyline
 /// `input` and of every vertex of `input` to the polyline `path`, pooled.
