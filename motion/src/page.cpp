@@ -115,6 +115,13 @@ Affine2 Affine2::after(const Affine2& o) const {
 
 double Affine2::scale() const { return std::sqrt(std::abs(a * d - b * c)); }
 
+Affine2 Affine2::inverse() const {
+    const double det = a * d - b * c;
+    if (det == 0.0 || !std::isfinite(det)) return {};
+    const double ia = d / det, ib = -b / det, ic = -c / det, id = a / det;
+    return {ia, ib, ic, id, -(ia * e + ic * f), -(ib * e + id * f)};
+}
+
 PaperSize parse_paper(std::string_view text) {
     const std::string s = lower(text);
     for (const NamedPaper& n : kPapers)

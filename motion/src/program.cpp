@@ -123,6 +123,7 @@ nlohmann::json report_to_json(const ProgramReport& r) {
             {"input_deviation_p99_mm", r.input_deviation_p99_mm ? nlohmann::json(*r.input_deviation_p99_mm) : nlohmann::json(nullptr)},
             {"tolerance_mm", r.tolerance_mm},
             {"warnings", r.warnings},
+            {"notes", r.notes},
             {"not_drawn", [&] {
                  nlohmann::json counts = nlohmann::json::object();
                  for (const auto& [kind, count] : r.not_drawn) counts[kind] = count;

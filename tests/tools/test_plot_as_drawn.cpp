@@ -262,3 +262,28 @@ TEST_CASE("content not drawn as shown is reported, and --strict refuses it", "[c
     CHECK(text_only.exit_code == 2);
     CHECK_THAT(text_only.err, Contains("text"));
 }
+
+TEST_CASE("paths that continue one another are drawn without lifting the pen; --no-join keeps the file's lifts", "[cli][page][path_order]") {
+    TempDir dir;
+    const std::string in = dir.file("chain.svg");
+    std::ofstream(in) << R"(<svg xmlns="http://www.w3.org/2000/svg" width="100mm" height="100mm" viewBox="0 0 100 100">
+<path d="M 10 10 L 40 10" fill="none" stroke="black"/>
+<path d="M 40 10 L 40 40" fill="none" stroke="black"/>
+<path d="M 40 40 L 10 40" fill="none" stroke="black"/>
+<path d="M 60 60 L 90 60" fill="none" stroke="black"/>
+</svg>
+)";
+    const auto joined = compile_json(in + " --machine axidraw -o " + dir.file("j.ebb"));
+    CHECK(decode_ebb(slurp(dir.file("j.ebb"))).size() == 2);
+    CHECK(joined["gestures"] == 2);
+    REQUIRE(joined["notes"].size() == 1);
+    CHECK_THAT(joined["notes"][0].get<std::string>(), Contains("4 paths joined"));
+    compile_json(in + " --machine axidraw --no-join -o " + dir.file("n.ebb"));
+    CHECK(decode_ebb(slurp(dir.file("n.ebb"))).size() == 4);
+    // Either way the plot is the drawing.
+    check_within(decode_ebb(slurp(dir.file("j.ebb"))), svg_page_geometry(in), 0.1, "joined");
+    // Ordered: the far line first is never chosen over the near chain from home, and travel shrinks or stays.
+    const auto ordered = compile_json(in + " --machine axidraw --order -o " + dir.file("o.ebb"));
+    CHECK(ordered["pen_up_mm"].get<double>() <= joined["pen_up_mm"].get<double>() + 1e-9);
+    check_within(decode_ebb(slurp(dir.file("o.ebb"))), svg_page_geometry(in), 0.1, "ordered");
+}

@@ -5,6 +5,7 @@
 
 #include "ductus/planner/drawing_io.hpp"
 #include "ductus/planner/errors.hpp"
+#include "ductus/planner/path_order.hpp"
 #include "ductus/planner/path_timing.hpp"
 #include "ductus/planner/plan_json.hpp"
 #include "ductus/planner/reconstruct.hpp"
@@ -135,7 +136,9 @@ void add_layout_flags(CLI::App* cmd, LayoutFlags& f) {
     cmd->add_option("--scale", f.scale, "With --fit page: this scale (mm per input unit) instead of the largest that fits");
     cmd->add_option("--rotate", f.rotate, "Rotate the drawing counter-clockwise by this many degrees first");
     cmd->add_flag("--no-auto-rotate", f.no_rotate, "Refuse a page that fits the machine only turned 90° instead of turning it");
-    cmd->add_flag("--order", f.order, "Reorder gestures (nearest first) to shorten pen-up travel; each keeps its direction");
+    cmd->add_flag("--order", f.order,
+                  "Reorder to shorten pen-up travel, nearest first: exact geometry may reverse paths (their timing is given "
+                  "afterwards) and joins those that then meet; ΣΛ gestures keep their direction");
     cmd->add_flag("--clip", f.clip, "Drop what lies outside the work area instead of refusing the drawing");
 }
 
@@ -151,6 +154,8 @@ void add_geometry_flags(CLI::App* cmd, GeometryFlags& f) {
         ->check(CLI::PositiveNumber);
     cmd->add_option("--speed", f.speed, "Exact geometry: peak pen-down speed of the speed bells, mm/s (default: 80 % of the machine's limit)")
         ->check(CLI::PositiveNumber);
+    cmd->add_flag("--no-join", f.no_join,
+                  "Exact geometry: lift the pen between every two paths of the file, even where one continues the other");
     cmd->add_flag("--strict", f.strict, "Treat warnings (content not drawn, tolerance missed) as errors: exit 2, no output");
 }
 
@@ -196,7 +201,9 @@ PreparedInput prepare_input(const std::string& path, const motion::MachineProfil
     for (const auto& l : in.reference) points.insert(points.end(), l.begin(), l.end());
     const auto bounds = motion::rotated_bounds(points, in.options.layout.rotation_deg);
     double scale = 1.0;
-    if (bounds) scale = motion::place_drawing(*bounds, m, in.options.layout, geometry.tolerance, true).scale;
+    motion::Placement placement;
+    if (bounds) placement = motion::place_drawing(*bounds, m, in.options.layout, geometry.tolerance, true);
+    if (bounds) scale = placement.scale;
     if (format == DrawingFormat::Svg && scale > 1.0) {
         // Enlarged: flatten the curves again, finer by the scale, so they stay within the tolerance on paper.
         ro.svg_tolerance_mm /= scale;
@@ -204,6 +211,27 @@ PreparedInput prepare_input(const std::string& path, const motion::MachineProfil
         in.reference = trace_polylines(trace);
     }
     if (exact) {
+        // Paths that continue one another are drawn without lifting (axicli's "connect adjoining
+        // paths"); with --order they are reordered nearest-first from home, reversed where shorter.
+        const double gap = std::min(0.01, 0.1 * geometry.tolerance) / scale;
+        PathOrderStats st;
+        if (layout.order) {
+            trace = order_paths(trace, placement.to_machine.inverse().apply(m.home), gap, &st);
+            in.options.layout.reorder = false;
+        } else if (!geometry.no_join) {
+            trace = join_adjoining(trace, gap, &st);
+        }
+        char line[240];
+        if (layout.order)
+            std::snprintf(line, sizeof line, "--order: %zu paths drawn as %zu pen-down stroke%s (%zu reversed), pen-up travel %.0f mm → %.0f mm",
+                          st.strokes_in, st.strokes_out, st.strokes_out == 1 ? "" : "s", st.reversed, st.travel_before * scale,
+                          st.travel_after * scale);
+        else if (st.strokes_in > st.strokes_out)
+            std::snprintf(line, sizeof line, "%zu paths joined where one continues the next: %zu pen-down stroke%s (--no-join keeps them apart)",
+                          st.strokes_in, st.strokes_out, st.strokes_out == 1 ? "" : "s");
+        else
+            line[0] = '\0';
+        in.path_order = line;
         PathTimingOptions t = machine_path_timing(m, geometry.speed);
         t.peak_speed /= scale;
         t.acceleration /= scale;
@@ -233,6 +261,7 @@ CompiledInput compile_input(const std::string& path, const motion::MachineProfil
     r.tolerance_mm = geometry.tolerance;
     r.warnings.insert(r.warnings.begin(), in.warnings.begin(), in.warnings.end());
     r.not_drawn = in.not_drawn;
+    if (!in.path_order.empty()) r.notes.push_back(in.path_order);
     if (!in.reference.empty()) {
         const motion::Affine2& t = r.placement.to_machine;
         for (auto& line : in.reference)

@@ -44,8 +44,9 @@ struct GeometryFlags {
     double tolerance = 0.1;         ///< mm at plotted size
     double speed = 0.0;             ///< exact geometry: peak pen-down speed, mm/s (0 = from the machine)
     bool strict = false;            ///< warnings are errors (exit 2)
+    bool no_join = false;           ///< exact geometry: keep every pen lift of the file
 };
-/// Adds --geometry, --tolerance, --speed and --strict.
+/// Adds --geometry, --tolerance, --speed, --no-join and --strict.
 void add_geometry_flags(CLI::App* cmd, GeometryFlags& flags);
 
 /// An input made ready for a machine: its trajectory in drawing units, the options that place it,
@@ -57,6 +58,7 @@ struct PreparedInput {
     std::string geometry;                     ///< exact | sigma | timed (a trajectory CSV)
     std::vector<std::string> warnings;        ///< from the reader
     std::vector<std::pair<std::string, std::size_t>> not_drawn;  ///< the reader's counts by kind
+    std::string path_order;                   ///< what joining/ordering did, for the report's notes
 };
 PreparedInput prepare_input(const std::string& path, const motion::MachineProfile& m, const LayoutFlags& layout,
                             const GeometryFlags& geometry, double rate_hz);

@@ -28,6 +28,8 @@ struct Affine2 {
     [[nodiscard]] Affine2 after(const Affine2& o) const;
     /// The length scale (√|det|).
     [[nodiscard]] double scale() const;
+    /// The inverse map (identity for a singular one).
+    [[nodiscard]] Affine2 inverse() const;
 };
 
 struct Box2 {

@@ -101,6 +101,7 @@ struct ProgramReport {
     double tolerance_mm = 0.0;
     std::vector<std::string> warnings;            ///< what the user should know: content not drawn, tolerance missed, …
     std::vector<std::pair<std::string, std::size_t>> not_drawn;  ///< the reader's counts by kind (text, image, clip-path, …)
+    std::vector<std::string> notes;               ///< what was done that is worth knowing (paths joined, reordered)
 };
 
 nlohmann::json report_to_json(const ProgramReport& r);
