@@ -220,7 +220,9 @@ Placement place_rotated(const Box2& bounds, const MachineProfile& m, const PageO
         std::swap(paper.width_mm, paper.height_mm);
     Attempt first = place_on(bounds, m, o, paper, slack_mm);
     if (first.fits) return first.p;
-    if (o.auto_rotate && o.orientation == Orientation::as_given && !o.position) {
+    // Only a real sheet turns: the work area standing in for paper has no orientation to get wrong.
+    if (o.auto_rotate && o.orientation == Orientation::as_given && !o.position && !paper.is_work_area &&
+        (o.paper || o.document)) {
         // As axicli does by default (auto_rotate_ccw): a page that only fits turned is plotted turned
         // 90° counter-clockwise seen from the front (its top edge along the machine's left side), and
         // the user is told.
