@@ -15,6 +15,7 @@
 #include <random>
 #include <string>
 #include <string_view>
+#include <utility>
 #include <vector>
 
 #include "ductus/drivers/grbl_plot.hpp"
@@ -174,6 +175,64 @@ double segment_distance(double px, double py, double ax, double ay, double bx, d
     return std::hypot(ax + u * dx - px, ay + u * dy - py);
 }
 
+/// Which G1 program lines the device ran, judged on the device side. GRBL answers `ok` when a line
+/// enters its planner, and a reset flushes the planner, so a line the device accepted ran only if
+/// the machine reached its end before the next reset (`resets`: the device's times, sorted).
+struct G1Runs {
+    std::vector<std::size_t> expected;                   ///< the program's G1 lines
+    std::vector<std::size_t> ran;                        ///< in the order they ran
+    std::vector<std::pair<std::size_t, double>> again;   ///< lines that ran a second time (and when received)
+    std::size_t lost = 0;                                ///< expected lines that never ran
+};
+
+G1Runs count_g1_runs(const std::vector<std::string>& program, const sim::SimGrbl& grbl, const std::vector<double>& resets) {
+    const auto states = link::gcode_states(program);
+    G1Runs out;
+    std::map<std::string, std::size_t> index;
+    for (std::size_t k = 0; k < program.size(); ++k) {
+        const auto canon = link::grbl_canonical_length_text(program[k]);
+        if (!canon.starts_with("G1")) continue;
+        REQUIRE(index.emplace(canon, k).second);
+        out.expected.push_back(k);
+    }
+    const auto& samples = grbl.log().samples;
+    auto reached_end_before_reset = [&](double from, std::size_t k) {
+        const auto r = std::upper_bound(resets.begin(), resets.end(), from);
+        const double until = r == resets.end() ? 1e300 : *r;
+        auto it = std::lower_bound(samples.begin(), samples.end(), from, [](const sim::LogSample& a, double t) { return a.t < t; });
+        // On the sampled path (1 kHz: up to 0.05 mm apart), within 0.02 mm of the line's end (steps
+        // are 0.0125 mm). Up to the sample at the reset's own instant: it is taken before the reset
+        // acts and shows where the reset caught the machine (soak seed 160: 0.0007 mm before a G1's
+        // end, at 25 mm/s; the sample before was 0.025 mm away, and the line counted as lost).
+        for (; it != samples.end() && it->t <= until; ++it) {
+            const auto next = it + 1;
+            const auto& b = next != samples.end() && next->t <= until ? *next : *it;
+            if (segment_distance(states[k + 1].x, states[k + 1].y, it->x, it->y, b.x, b.y) < 0.02) return true;
+        }
+        return false;
+    };
+    double last_received = -1;
+    for (const auto& rec : grbl.lines()) {
+        if (rec.status != 0 || !rec.text.starts_with("G1")) continue;
+        const auto it = index.find(rec.text);
+        INFO("the device ran a G1 that is in no program line: " << rec.text);
+        REQUIRE(it != index.end());
+        if (!reached_end_before_reset(rec.t_received, it->second)) continue;  // flushed by a reset
+        // The same line again right after a reset that caught it within a step or two of its end
+        // is its rest, sent by a mid-line resume (the end test cannot tell 0.02 mm apart).
+        if (!out.ran.empty() && out.ran.back() == it->second &&
+            std::any_of(resets.begin(), resets.end(), [&](double r) { return r > last_received && r < rec.t_received; })) {
+            last_received = rec.t_received;
+            continue;
+        }
+        last_received = rec.t_received;
+        if (std::find(out.ran.begin(), out.ran.end(), it->second) != out.ran.end()) out.again.emplace_back(it->second, rec.t_received);
+        out.ran.push_back(it->second);
+    }
+    for (const auto k : out.expected) out.lost += std::find(out.ran.begin(), out.ran.end(), k) == out.ran.end();
+    return out;
+}
+
 }  // namespace
 
 TEST_CASE("fault soak: GRBL plots through disconnects, stalls, garbage and alarms run every command once, on the path", "[soak]") {
@@ -279,63 +338,23 @@ TEST_CASE("fault soak: GRBL plots through disconnects, stalls, garbage and alarm
             }
         }
 
-        // 1. Exactly once, in order. GRBL answers `ok` when a line enters its planner, and a reset
-        //    flushes the planner, so a line the device accepted ran only if the machine reached its end
-        //    before the next reset. Count those runs per G1 program line: exactly one each, in order.
-        //    (A mid-line resume sends the interrupted line again from where it stopped: one run.)
-        std::map<std::string, std::size_t> index;
-        std::vector<std::size_t> expected;
-        for (std::size_t k = 0; k < program.size(); ++k) {
-            const auto canon = link::grbl_canonical_length_text(program[k]);
-            if (!canon.starts_with("G1")) continue;
-            REQUIRE(index.emplace(canon, k).second);
-            expected.push_back(k);
-        }
+        // 1. Exactly once, in order: one run per G1 program line, judged by the machine reaching its
+        //    end before the next reset (count_g1_runs). (A mid-line resume sends the interrupted line
+        //    again from where it stopped: one run.)
+        INFO("seed " << seed);
         std::vector<double> resets = dev.resets();
         std::sort(resets.begin(), resets.end());
-        const auto& samples = grbl.log().samples;
-        auto reached_end_before_reset = [&](double from, std::size_t k) {
-            const auto r = std::upper_bound(resets.begin(), resets.end(), from);
-            const double until = r == resets.end() ? 1e300 : *r;
-            auto it = std::lower_bound(samples.begin(), samples.end(), from, [](const sim::LogSample& a, double t) { return a.t < t; });
-            // On the sampled path (1 kHz: up to 0.05 mm apart), within 0.02 mm of the line's end (steps are 0.0125 mm).
-            for (; it != samples.end() && it->t < until; ++it) {
-                const auto next = it + 1;
-                const auto& b = next != samples.end() && next->t < until ? *next : *it;
-                if (segment_distance(states[k + 1].x, states[k + 1].y, it->x, it->y, b.x, b.y) < 0.02) return true;
-            }
-            return false;
-        };
-        std::vector<std::size_t> ran;
-        std::size_t repeated = 0;
-        double last_received = -1;
-        for (const auto& rec : grbl.lines()) {
-            if (rec.status != 0 || !rec.text.starts_with("G1")) continue;
-            const auto it = index.find(rec.text);
-            INFO("seed " << seed << ": the device ran a G1 that is in no program line: " << rec.text);
-            REQUIRE(it != index.end());
-            if (!reached_end_before_reset(rec.t_received, it->second)) continue;  // flushed by a reset
-            // The same line again right after a reset that caught it within a step or two of its end
-            // is its rest, sent by a mid-line resume (the end test cannot tell 0.02 mm apart).
-            if (!ran.empty() && ran.back() == it->second &&
-                std::any_of(resets.begin(), resets.end(), [&](double r) { return r > last_received && r < rec.t_received; })) {
-                last_received = rec.t_received;
-                continue;
-            }
-            last_received = rec.t_received;
-            if (std::find(ran.begin(), ran.end(), it->second) != ran.end()) {
-                ++repeated;
-                if (std::getenv("SOAK_TRACE")) std::fprintf(stderr, "seed %u: line %zu ran again (received at %.3f)\n", seed, it->second, rec.t_received);
-            }
-            ran.push_back(it->second);
+        const G1Runs runs = count_g1_runs(program, grbl, resets);
+        const auto& ran = runs.ran;
+        const std::size_t lost = runs.lost, repeated = runs.again.size();
+        const auto& expected = runs.expected;
+        if (std::getenv("SOAK_TRACE")) {
+            for (const auto& [k, t] : runs.again) std::fprintf(stderr, "seed %u: line %zu ran again (received at %.3f)\n", seed, k, t);
         }
-        std::size_t lost = 0;
-        for (const auto k : expected) lost += std::find(ran.begin(), ran.end(), k) == ran.end();
         c.commands += expected.size();
         for (const auto& rec : grbl.lines()) c.errors_seen += rec.status != 0;
         c.lost += lost;
         c.repeated += repeated;
-        INFO("seed " << seed);
         CHECK(lost == 0);
         CHECK(repeated == 0);
         CHECK(std::is_sorted(ran.begin(), ran.end()));
@@ -387,6 +406,86 @@ TEST_CASE("fault soak: GRBL plots through disconnects, stalls, garbage and alarm
     CHECK(c.errors_seen >= static_cast<std::size_t>(c.rejected));
     CHECK(off_path == 0);
     CHECK(outside == 0);
+}
+
+TEST_CASE("fault soak: a reset that catches the machine a hair before a G1's end counts as that line's run", "[soak]") {
+    // Soak seed 160 (after grbl-servo's bed grew to 300 × 220 mm): an alarm reset caught the machine
+    // 0.0007 mm before the end of a G1 at 25 mm/s; the resume rightly went on from the next line,
+    // but the soak's judge looked only at the samples before the reset's instant (the last one
+    // 0.025 mm short) and counted the line as lost. Here the reset comes at the first 1 ms tick within
+    // 0.0015 mm before the end of the middle of three collinear G1s (no slowing at the junction);
+    // the tick's phase depends on where that end is, so the end moves in 0.5 µm steps until one lands.
+    const auto m = motion::load_machine("grbl-servo");
+    test::TempDir dir;
+    int caught = 0;
+    for (int i = 0; i < 50 && caught < 3; ++i) {
+        const double end_x = 40.0 + 0.0005 * i;
+        char cut[64];
+        std::snprintf(cut, sizeof cut, "G1 X%.4f Y30 F1500", end_x);
+        const std::vector<std::string> program = {"G21 G90", "M5", "G0 X20 Y30", "M3 S1000", "G4 P0.05",
+                                                  "G1 X30 Y30 F1500", cut, "G1 X50 Y30 F1500", "M5", "G0 X0 Y0"};
+        const std::size_t cut_line = 6;
+
+        struct ResetNearEnd final : LoopbackDevice {
+            ResetNearEnd(sim::SimGrbl& g, double x) : grbl(g), end_x(x) {}
+            void receive(std::string_view b) override {
+                for (const char c : b) {
+                    if (c == '\x18') resets.push_back(grbl.now());
+                }
+                grbl.receive(b);
+            }
+            std::string advance(double dt) override {
+                grbl.advance_to(grbl.now() + dt);
+                const double short_by = end_x - grbl.machine_position()[0];
+                if (armed && grbl.state_name() == "Run" && short_by >= 0 && short_by <= 0.0015) {
+                    armed = false;
+                    resets.push_back(grbl.now());
+                    grbl.receive(std::string(1, '\x18'));  // ALARM:3, the pen off, the planner flushed
+                }
+                return grbl.take_output();
+            }
+            sim::SimGrbl& grbl;
+            double end_x;
+            bool armed = true;
+            std::vector<double> resets;
+        };
+        sim::SimGrbl grbl(sim::grbl_options_for(m));
+        ResetNearEnd dev(grbl, end_x);
+        VirtualClock clock;
+        const std::string journal = dir.file("near_end" + std::to_string(i) + ".journal");
+        GrblPlotJob job;
+        job.lines = program;
+        job.journal_path = journal;
+        job.header.lines = program;
+        job.stop_lines = {"M5", "G0 X0 Y0"};
+        {
+            LoopbackTransport t(dev, clock, {0.001, 115200.0, {}});
+            const PlotResult r = plot_grbl(t, clock, job);
+            if (dev.armed) {
+                // No tick landed in the window: the plot ran through; try the next end.
+                REQUIRE(r.completed);
+                continue;
+            }
+            REQUIRE(r.alarms > 0);
+        }
+        ++caught;
+        INFO("end of line " << cut_line << " at X" << end_x);
+        LoopbackTransport t(dev, clock, {0.001, 115200.0, {}});
+        job.resume = read_journal(journal);
+        job.options.unlock_alarm = true;
+        const PlotResult r = plot_grbl(t, clock, job);
+        REQUIRE(r.completed);
+        // The situation of seed 160: the machine stood within the report's rounding of the end, so the
+        // resume goes on from the next line and the cut line is not sent again.
+        CHECK(r.resumed_at == cut_line + 1);
+        std::vector<double> resets = dev.resets;
+        std::sort(resets.begin(), resets.end());
+        const G1Runs runs = count_g1_runs(program, grbl, resets);
+        CHECK(runs.lost == 0);
+        CHECK(runs.again.empty());
+        CHECK(runs.ran == runs.expected);
+    }
+    CHECK(caught > 0);
 }
 
 TEST_CASE("fault soak: the set-point link delivers every set-point once, in order, through 5 % frame loss and corruption and disconnects", "[soak]") {
