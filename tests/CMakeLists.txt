@@ -1,6 +1,12 @@
 find_package(Catch2 2 REQUIRED)
 include(Catch)
 # One test executable per module folder (tests/<module>/*.cpp) plus a shared main.
+# Under ASan + UBSan at -O1 the network tests run 20× slower (the VTP sampling test: 13 s → 294 s on
+# a 2-core machine), so the sanitizer build gives every test three times the time.
+set(DUCTUS_TEST_TIMEOUT 300)
+if(DUCTUS_SANITIZE)
+  set(DUCTUS_TEST_TIMEOUT 900)
+endif()
 add_library(ductus_test_main OBJECT test_main.cpp)
 target_link_libraries(ductus_test_main PUBLIC Catch2::Catch2)
 foreach(module planner motion firmware_link drivers sim tools)
@@ -25,11 +31,11 @@ foreach(module planner motion firmware_link drivers sim tools)
     endforeach()
     if(training_tests)
       catch_discover_tests(test_${module} TEST_PREFIX "${module}: " TEST_LIST test_${module}_fast
-        TEST_SPEC "~[train]~[slow]~[oneshot]" PROPERTIES TIMEOUT 300)
+        TEST_SPEC "~[train]~[slow]~[oneshot]" PROPERTIES TIMEOUT ${DUCTUS_TEST_TIMEOUT})
       catch_discover_tests(test_${module} TEST_PREFIX "${module}: " TEST_LIST test_${module}_training
-        TEST_SPEC "[train],[slow],[oneshot]" PROPERTIES TIMEOUT 300 LABELS training)
+        TEST_SPEC "[train],[slow],[oneshot]" PROPERTIES TIMEOUT ${DUCTUS_TEST_TIMEOUT} LABELS training)
     else()
-      catch_discover_tests(test_${module} TEST_PREFIX "${module}: " PROPERTIES TIMEOUT 300)
+      catch_discover_tests(test_${module} TEST_PREFIX "${module}: " PROPERTIES TIMEOUT ${DUCTUS_TEST_TIMEOUT})
     endif()
   endif()
 endforeach()
