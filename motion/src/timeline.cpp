@@ -288,13 +288,6 @@ Program compile(const Trajectory& input, const MachineProfile& m, OutputFormat f
     r.clipped_samples = tl.clipped;
     r.bbox_min = tl.bbox_min;
     r.bbox_max = tl.bbox_max;
-    r.paper = tl.placement.paper.name;
-    r.paper_width_mm = tl.placement.paper.width_mm;
-    r.paper_height_mm = tl.placement.paper.height_mm;
-    r.paper_rotated = tl.placement.rotated;
-    r.placement_scale = tl.placement.scale;
-    r.page_bbox_min = tl.placement.drawing_page.min;
-    r.page_bbox_max = tl.placement.drawing_page.max;
     r.warnings = tl.placement.notes;
     r.placement = tl.placement;
     for (std::size_t a = 0; a < 2; ++a) {

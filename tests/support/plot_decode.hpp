@@ -72,41 +72,10 @@ inline Polylines decode_ebb(const std::string& text) {
     return out;
 }
 
-/// Pen-down polylines in machine mm of G-code for a servo pen lowered by `M3 S<down_s>`.
-inline Polylines decode_gcode_servo(const std::string& text, double down_s) {
-    Polylines out;
-    Vec2 at{};
-    bool down = false;
-    std::istringstream in(text);
-    std::string line;
-    while (std::getline(in, line)) {
-        if (const auto semi = line.find(';'); semi != std::string::npos) line.resize(semi);
-        std::istringstream words(line);
-        std::string w;
-        bool motion = false;
-        Vec2 to = at;
-        while (words >> w) {
-            const char c = w[0];
-            const double v = w.size() > 1 ? std::atof(w.c_str() + 1) : 0.0;
-            if (c == 'G' && (w == "G0" || w == "G1" || w == "G00" || w == "G01")) motion = true;
-            else if (c == 'X') to.x = v;
-            else if (c == 'Y') to.y = v;
-            else if (w == "M5" || w == "M05") down = false;
-            else if (c == 'S') {
-                down = std::abs(v - down_s) < 1e-9;
-                if (down) out.push_back({at});
-            }
-        }
-        if (motion && to != at) {
-            at = to;
-            if (down) out.back().push_back(at);
-        }
-    }
-    return out;
-}
-
-/// Pen-down polylines in machine mm of G-code for a Z-axis pen that is down below `down_below` mm.
-inline Polylines decode_gcode_z(const std::string& text, double down_below) {
+/// Pen-down polylines in machine mm of G-code whose pen state follows `pen(word, value, down)`: it
+/// is called for every word that is not G, X or Y and sets `down`.
+template <typename PenRule>
+Polylines decode_gcode(const std::string& text, PenRule pen) {
     Polylines out;
     Vec2 at{};
     bool down = false;
@@ -121,15 +90,31 @@ inline Polylines decode_gcode_z(const std::string& text, double down_below) {
             const double v = w.size() > 1 ? std::atof(w.c_str() + 1) : 0.0;
             if (w[0] == 'X') to.x = v;
             else if (w[0] == 'Y') to.y = v;
-            else if (w[0] == 'Z') {
-                down = v < down_below;
-                if (down) out.push_back({at});
+            else if (w[0] != 'G') {
+                const bool was = down;
+                pen(w, v, down);
+                if (down && !was) out.push_back({at});
             }
         }
         if (to != at && down) out.back().push_back(to);
         at = to;
     }
     return out;
+}
+
+/// A servo pen lowered by `M3 S<down_s>`, lifted by `M5` or another S value.
+inline Polylines decode_gcode_servo(const std::string& text, double down_s) {
+    return decode_gcode(text, [down_s](const std::string& w, double v, bool& down) {
+        if (w == "M5" || w == "M05") down = false;
+        else if (w[0] == 'S') down = std::abs(v - down_s) < 1e-9;
+    });
+}
+
+/// A Z-axis pen that is down below `down_below` mm.
+inline Polylines decode_gcode_z(const std::string& text, double down_below) {
+    return decode_gcode(text, [down_below](const std::string& w, double v, bool& down) {
+        if (w[0] == 'Z') down = v < down_below;
+    });
 }
 
 /// The SVG's own geometry in page mm (origin top-left, y down), flattened finely by the reader.

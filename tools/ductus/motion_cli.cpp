@@ -331,8 +331,9 @@ Preview program_preview(const motion::Program& program, const motion::MachinePro
     pv.notes.emplace_back(line);
     if (r.input_deviation_mm) {
         std::snprintf(line, sizeof line, "geometry %s: within %.3f mm of the input (p99 %.3f mm); paper %s %.1f × %.1f mm%s",
-                      r.geometry.c_str(), *r.input_deviation_mm, r.input_deviation_p99_mm.value_or(0.0), r.paper.c_str(),
-                      r.paper_width_mm, r.paper_height_mm, r.paper_rotated ? " (turned)" : "");
+                      r.geometry.c_str(), *r.input_deviation_mm, r.input_deviation_p99_mm.value_or(0.0),
+                      r.placement.paper.name.c_str(), r.placement.paper.width_mm, r.placement.paper.height_mm,
+                      r.placement.rotated ? " (turned)" : "");
         pv.notes.emplace_back(line);
     }
     return pv;

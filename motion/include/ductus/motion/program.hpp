@@ -87,11 +87,9 @@ struct ProgramReport {
     std::size_t clipped_samples = 0;   ///< samples dropped by --clip
     Vec2 bbox_min, bbox_max;           ///< placed drawing, machine mm
     std::vector<ActuatorPeak> peaks;
-    // The page (motion/page.hpp): the paper as laid on the machine and the drawing on it.
-    std::string paper;                 ///< name of the paper
-    double paper_width_mm = 0.0, paper_height_mm = 0.0;
-    bool paper_rotated = false;        ///< turned 90° to fit
-    Placement placement;               ///< the whole placement (drawing units → page → machine)
+    /// The page (motion/page.hpp): drawing units → page → machine, the paper as laid on the machine
+    /// (after any auto-rotation) and the drawing's bounds on it.
+    Placement placement;
     double placement_scale = 1.0;      ///< mm on paper per drawing unit
     Vec2 page_bbox_min, page_bbox_max; ///< the drawing on the paper, page mm (origin top-left, y down)
     // Fidelity against the input drawing at plotted size (measured by the caller, fidelity.hpp).
