@@ -2,11 +2,13 @@
 // What a person drew: pen-down strokes of points with optional time and pressure.
 #include <cmath>
 #include <cstddef>
+#include <cstdint>
 #include <limits>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "ductus/planner/layers.hpp"
 #include "ductus/planner/vec2.hpp"
 
 namespace ductus {
@@ -22,6 +24,7 @@ struct TracePoint {
 /// One pen-down stroke, in drawing order.
 struct TraceStroke {
     std::vector<TracePoint> points;
+    std::uint32_t layer = 0;  ///< index into Trace::layers (0 when the drawing has none)
 };
 
 /// The physical page a drawing was made on, when its format says (an SVG's width and height).
@@ -47,6 +50,9 @@ struct DrawingWarning {
 /// upward (readers flip formats whose y grows downward).
 struct Trace {
     std::vector<TraceStroke> strokes;
+    /// The drawing's layers in document order (Inkscape layers, or stroke colours with
+    /// group-by colour); empty: one unnamed layer holds every stroke.
+    std::vector<LayerInfo> layers;
     std::optional<PageSize> page;          ///< set by formats with physical units (SVG)
     std::vector<DrawingWarning> warnings;  ///< what was not drawn as the file shows it
     [[nodiscard]] bool empty() const { return strokes.empty(); }
