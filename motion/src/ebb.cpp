@@ -145,6 +145,7 @@ Program emit_ebb(const Timeline& tl, const MachineProfile& m, ProgramReport& r) 
         std::snprintf(buf, sizeof buf, "SC,12,%d", static_cast<int>(m.pen.servo_rate));
         w.command(CommandKind::setup, buf, 0);
     }
+    int down_position = static_cast<int>(m.pen.down);
     for (const Phase& ph : tl.phases) {
         w.gesture = ph.gesture;
         const auto ms = static_cast<long long>(std::llround(ph.duration * 1000.0));
@@ -155,12 +156,33 @@ Program emit_ebb(const Timeline& tl, const MachineProfile& m, ProgramReport& r) 
                 w.command(CommandKind::pen_up, buf, ms);
                 break;
             case PhaseKind::pen_down:
+                if (const auto& h = tl.sections[ph.section].pen_down_percent) {
+                    // A pen or layer with its own pen-down height (AxiDraw's +H): set it before lowering.
+                    const int position = static_cast<int>(std::lround(ebb_servo_from_percent(*h)));
+                    if (position != down_position) {
+                        std::snprintf(buf, sizeof buf, "SC,5,%d", position);
+                        w.command(CommandKind::setup, buf, 0);
+                        down_position = position;
+                    }
+                } else if (down_position != static_cast<int>(m.pen.down)) {
+                    std::snprintf(buf, sizeof buf, "SC,5,%d", static_cast<int>(m.pen.down));
+                    w.command(CommandKind::setup, buf, 0);
+                    down_position = static_cast<int>(m.pen.down);
+                }
                 w.pen_down = true;
                 std::snprintf(buf, sizeof buf, "SP,0,%lld", ms);
                 w.command(CommandKind::pen_down, buf, ms);
                 break;
             case PhaseKind::travel:
             case PhaseKind::draw: emit_phase(w, tl, ph, m, r); break;
+            case PhaseKind::pause:
+                // The board has no pause of its own: the host waits here (`ductus plot`) once the FIFO has run out.
+                p.pauses.push_back(pause_record(tl, ph, p.commands.size()));
+                w.command(CommandKind::pause, "", 0);
+                break;
+            case PhaseKind::wait:
+                if (ms > 0) w.move(CommandKind::dwell, w.at, ms);
+                break;
         }
     }
     return p;

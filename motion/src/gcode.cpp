@@ -423,6 +423,12 @@ Program emit_gcode(const Timeline& tl, const MachineProfile& m, ProgramReport& r
             case PhaseKind::pen_down: w.pen(true, ph.z_time, settle_up); break;
             case PhaseKind::travel: w.rapid(ph.to, ph.duration, std::max(kMinFeed, round_to(ph.travel.v_peak * 60.0, 0.01))); break;
             case PhaseKind::draw: emit_draw(w, tl.gestures[ph.gesture], m, ph.duration, r, segments); break;
+            case PhaseKind::pause:
+                // GRBL finishes what it holds, then holds (Hold:0) until cycle start '~'; Marlin waits for the user.
+                p.pauses.push_back(pause_record(tl, ph, p.commands.size()));
+                w.line(CommandKind::pause, "M0", 0.0);
+                break;
+            case PhaseKind::wait: w.dwell(CommandKind::dwell, ph.duration, true); break;
         }
     }
     w.line(CommandKind::footer, m.dialect == Dialect::marlin ? "M400" : "M2", 0.0);

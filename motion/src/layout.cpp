@@ -74,7 +74,7 @@ LayoutResult layout_placed(const Trajectory& input, const MachineProfile& m, con
         }
     }
     if (out.empty()) return result;
-    result.placement = place_drawing(Box2{lo, hi}, m, o, o.slack_mm, clip);
+    result.placement = place_drawing(o.place_by.value_or(Box2{lo, hi}), m, o, o.slack_mm, clip);
     const Affine2& t = result.placement.to_machine;
     for (PlacedGesture& g : out)
         for (Sample& s : g.samples) {
@@ -162,6 +162,29 @@ void order_gestures(std::vector<PlacedGesture>& gestures, Vec2 home) {
         ordered.push_back(std::move(gestures[best]));
     }
     gestures = std::move(ordered);
+}
+
+std::size_t section_of(const std::vector<Section>& sections, std::uint32_t gesture) {
+    // Sections are in drawing order: the last one that starts at or before the gesture.
+    const auto it = std::upper_bound(sections.begin(), sections.end(), gesture,
+                                     [](std::uint32_t g, const Section& s) { return g < s.first_gesture; });
+    return it == sections.begin() ? 0 : static_cast<std::size_t>(it - sections.begin() - 1);
+}
+
+std::size_t pen_down_runs(const Trajectory& t) {
+    std::size_t n = 0;
+    bool open = false;
+    std::uint32_t segment = 0;
+    for (const Sample& s : t.samples) {
+        if (!s.pen_down) {
+            open = false;
+            continue;
+        }
+        if (!open || s.segment != segment) ++n;
+        open = true;
+        segment = s.segment;
+    }
+    return n;
 }
 
 Fit parse_fit(std::string_view s) {

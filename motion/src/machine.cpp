@@ -272,6 +272,12 @@ MachineProfile machine_from_json(const json& j, std::string_view source) {
         m.page.origin = gr.point("origin", m.page.origin);
         gr.finish();
     }
+    if (const json* pc = r.find("pen_change")) {
+        Reader cr(*pc, source, "pen_change");
+        if (cr.find("park")) m.pen_change.park = cr.point("park", {});
+        if (const json* pens = cr.find("pens")) m.pen_change.pens = parse_pens(*pens, std::string(source) + ": pen_change");
+        cr.finish();
+    }
     if (const json* t = r.find("travel")) {
         Reader tr(*t, source, "travel");
         m.travel.velocity = tr.number("velocity", m.travel.velocity);
@@ -372,6 +378,11 @@ void validate(const MachineProfile& m, std::string_view source) {
     positive(source, "travel.velocity", m.travel.velocity);
     positive(source, "travel.acceleration", m.travel.acceleration);
     if (!w.contains(m.home)) fail(source, "home", "must lie inside the work area");
+    if (m.pen_change.park) {
+        if (!w.contains(*m.pen_change.park)) fail(source, "pen_change.park", "must lie inside the work area");
+        if (const std::string why = unreachable_reason(k, *m.pen_change.park); !why.empty())
+            fail(source, "pen_change.park", "is not reachable: " + why);
+    }
     if (const std::string why = unreachable_reason(k, m.home); !why.empty()) fail(source, "home", "is not reachable: " + why);
 }
 
@@ -431,6 +442,23 @@ json machine_to_json(const MachineProfile& m) {
     j["setpoints"] = {{"rate_hz", m.setpoints.rate_hz}};
     j["travel"] = {{"velocity", m.travel.velocity}, {"acceleration", m.travel.acceleration}};
     j["page"] = {{"y", m.page.y_down ? "down" : "up"}, {"origin", point_json(m.page.origin)}};
+    if (m.pen_change.park || !m.pen_change.pens.empty()) {
+        json pc = json::object();
+        if (m.pen_change.park) pc["park"] = point_json(*m.pen_change.park);
+        if (!m.pen_change.pens.empty()) {
+            pc["pens"] = json::array();
+            for (const Pen& p : m.pen_change.pens) {
+                json o{{"name", p.name}};
+                if (!p.colour.empty()) o["colour"] = p.colour;
+                if (p.width_mm > 0) o["width_mm"] = p.width_mm;
+                if (p.speed_mm_s) o["speed_mm_s"] = *p.speed_mm_s;
+                if (p.down_percent) o["down_percent"] = *p.down_percent;
+                if (!p.layers.empty()) o["layers"] = p.layers;
+                pc["pens"].push_back(o);
+            }
+        }
+        j["pen_change"] = pc;
+    }
     return j;
 }
 

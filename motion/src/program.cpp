@@ -25,6 +25,7 @@ std::string_view to_string(CommandKind k) {
         case CommandKind::travel: return "travel";
         case CommandKind::dwell: return "dwell";
         case CommandKind::footer: return "footer";
+        case CommandKind::pause: return "pause";
     }
     return "?";
 }
@@ -34,7 +35,12 @@ std::string Program::text() const {
     if (dialect == Dialect::setpoints) {
         out.reserve(commands.size() * 40);
         out += "t," + actuator_names[0] + "," + actuator_names[1] + ",pen\n";
-        for (const Command& c : commands) {
+        std::size_t next_pause = 0;
+        for (std::size_t i = 0; i < commands.size(); ++i) {
+            const Command& c = commands[i];
+            for (; next_pause < pauses.size() && pauses[next_pause].command <= i; ++next_pause)
+                out += "# pause: " + pauses[next_pause].message + "\n";
+            if (c.kind == CommandKind::pause) continue;
             append_number(out, c.start_s + c.duration_s, 6);
             out += ',';
             append_number(out, c.joints[0], 9);
@@ -50,7 +56,12 @@ std::string Program::text() const {
     std::size_t size = 0;
     for (const Command& c : commands) size += c.text.size() + 1;
     out.reserve(size);
-    for (const Command& c : commands) {
+    std::size_t next_pause = 0;
+    for (std::size_t i = 0; i < commands.size(); ++i) {
+        const Command& c = commands[i];
+        // The prompt travels with the file as a comment, so `ductus plot FILE` can ask for the right pen.
+        for (; next_pause < pauses.size() && pauses[next_pause].command <= i; ++next_pause)
+            out += "; pause: " + pauses[next_pause].message + end;
         if (c.text.empty()) continue;
         out += c.text;
         out += end;
@@ -126,6 +137,29 @@ nlohmann::json report_to_json(const ProgramReport& r) {
             {"tolerance_mm", r.tolerance_mm},
             {"warnings", r.warnings},
             {"notes", r.notes},
+            {"pen_downs", r.gestures},
+            {"pen_changes", r.pen_changes},
+            {"pauses", r.pauses},
+            {"layers", [&] {
+                 nlohmann::json a = nlohmann::json::array();
+                 for (const auto& l : r.layers)
+                     a.push_back({{"name", l.name}, {"pen", l.pen + 1}, {"pen_name", l.pen_name}, {"pen_downs", l.pen_downs},
+                                  {"pen_down_mm", l.pen_down_mm}});
+                 return a;
+             }()},
+            {"pens", [&] {
+                 nlohmann::json a = nlohmann::json::array();
+                 for (std::size_t i = 0; i < r.pens.size(); ++i) {
+                     const Pen& p = r.pens[i];
+                     nlohmann::json o{{"pen", i + 1}, {"name", p.name}, {"colour", p.colour}, {"width_mm", p.width_mm}};
+                     if (p.speed_mm_s) o["speed_mm_s"] = *p.speed_mm_s;
+                     if (p.down_percent) o["down_percent"] = *p.down_percent;
+                     a.push_back(o);
+                 }
+                 return a;
+             }()},
+            {"unoptimised", r.unoptimised ? nlohmann::json{{"pen_downs", r.unoptimised->pen_downs}, {"pen_up_mm", r.unoptimised->pen_up_mm}}
+                                          : nlohmann::json(nullptr)},
             {"not_drawn", [&] {
                  nlohmann::json counts = nlohmann::json::object();
                  for (const auto& [kind, count] : r.not_drawn) counts[kind] = count;

@@ -46,6 +46,10 @@ Program emit_setpoints(const Timeline& tl, const MachineProfile& m, ProgramRepor
         if (c.kind == CommandKind::draw) ++r.motion_segments;
         p.commands.push_back(std::move(c));
     }
+    // Pauses: the host waits before the first set-point after the pause's place on the clock.
+    for (const Phase& ph : tl.phases)
+        if (ph.kind == PhaseKind::pause)
+            p.pauses.push_back(pause_record(tl, ph, static_cast<std::size_t>(std::min<long long>(n, std::llround(std::ceil(ph.start * rate - 1e-9))))));
     // Chord error: the trajectory's samples against the set-point polyline at the same time.
     for (const Phase& ph : tl.phases) {
         if (ph.kind != PhaseKind::draw) continue;

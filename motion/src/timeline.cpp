@@ -182,7 +182,26 @@ Timeline build_timeline(const Trajectory& input, const MachineProfile& m, const 
     tl.gestures = std::move(placed.gestures);
     tl.placement = std::move(placed.placement);
     tl.clipped = guard_envelope(tl.gestures, m, o.clip, o.layout.slack_mm);
-    if (o.layout.reorder) order_gestures(tl.gestures, m.home);
+    tl.sections = o.sections.empty() ? std::vector<Section>{Section{}} : o.sections;
+    tl.pens = o.pens;
+    for (const PlacedGesture& g : tl.gestures) tl.gesture_section.push_back(section_of(tl.sections, g.source));
+    if (o.layout.reorder) {
+        // Within each section only: the pens come in their order.
+        std::vector<PlacedGesture> all;
+        all.reserve(tl.gestures.size());
+        Vec2 from = m.home;
+        for (std::size_t b = 0; b < tl.gestures.size();) {
+            std::size_t e = b;
+            while (e < tl.gestures.size() && tl.gesture_section[e] == tl.gesture_section[b]) ++e;
+            std::vector<PlacedGesture> part(std::make_move_iterator(tl.gestures.begin() + static_cast<std::ptrdiff_t>(b)),
+                                            std::make_move_iterator(tl.gestures.begin() + static_cast<std::ptrdiff_t>(e)));
+            order_gestures(part, tl.sections[tl.gesture_section[b]].pause != PauseKind::none ? m.park() : from);
+            from = part.back().samples.back().position;
+            for (PlacedGesture& g : part) all.push_back(std::move(g));
+            b = e;
+        }
+        tl.gestures = std::move(all);
+    }
 
     std::vector<std::span<const Sample>> runs;
     for (const PlacedGesture& g : tl.gestures) runs.emplace_back(g.samples);
@@ -210,11 +229,13 @@ Timeline build_timeline(const Trajectory& input, const MachineProfile& m, const 
         tl.phases.push_back(p);
     };
     Vec2 at = m.home;
+    std::size_t section = 0;
     auto pen = [&](PhaseKind kind, std::uint32_t g) {
         Phase p;
         p.kind = kind;
         p.from = p.to = at;
         p.gesture = g;
+        p.section = section;
         // Machines power on with the pen raised: the first lift is planned as no Z motion.
         p.z_time = tl.phases.empty() ? 0.0 : z_time;
         p.duration = quantise(p.z_time + (kind == PhaseKind::pen_up ? m.pen.lift_s : m.pen.lower_s), quantum);
@@ -228,6 +249,7 @@ Timeline build_timeline(const Trajectory& input, const MachineProfile& m, const 
         p.gesture = g;
         p.travel = plan_travel(m, at, to, timing, g);
         p.duration = p.travel.duration;
+        p.section = section;
         tl.pen_up_mm += p.travel.length;
         push(p);
         at = to;
@@ -235,6 +257,31 @@ Timeline build_timeline(const Trajectory& input, const MachineProfile& m, const 
     pen(PhaseKind::pen_up, 0);  // a known pen state before the first move
     for (std::uint32_t g = 0; g < tl.gestures.size(); ++g) {
         const PlacedGesture& gesture = tl.gestures[g];
+        if (tl.gesture_section[g] != section || g == 0) {
+            // A new layer or pen: park and wait for the user where the section asks for it (never
+            // for the first pen, which is in the machine before the plot starts), then any delay.
+            section = tl.gesture_section[g];
+            const Section& sec = tl.sections[section];
+            const bool wait_for_user = sec.pause == PauseKind::pause || (sec.pause != PauseKind::none && g > 0);
+            if (wait_for_user) {
+                travel(m.park(), g);
+                Phase p;
+                p.kind = PhaseKind::pause;
+                p.from = p.to = at;
+                p.gesture = g;
+                p.section = section;
+                push(p);
+            }
+            if (sec.delay_s > 0.0) {
+                Phase p;
+                p.kind = PhaseKind::wait;
+                p.from = p.to = at;
+                p.gesture = g;
+                p.section = section;
+                p.duration = quantise(sec.delay_s, quantum);
+                push(p);
+            }
+        }
         travel(gesture.samples.front().position, g);
         pen(PhaseKind::pen_down, g);
         Phase d;
@@ -242,6 +289,7 @@ Timeline build_timeline(const Trajectory& input, const MachineProfile& m, const 
         d.from = gesture.samples.front().position;
         d.to = gesture.samples.back().position;
         d.gesture = g;
+        d.section = section;
         d.duration = gesture.samples.back().t;
         if (d.duration > 0.0) d.duration = quantise(std::max(d.duration, timing.min_motion), quantum);
         push(d);
@@ -250,6 +298,11 @@ Timeline build_timeline(const Trajectory& input, const MachineProfile& m, const 
     }
     travel(m.home, static_cast<std::uint32_t>(tl.gestures.size()));
     return tl;
+}
+
+ProgramPause pause_record(const Timeline& tl, const Phase& ph, std::size_t command) {
+    const Section& s = tl.sections[ph.section];
+    return ProgramPause{command, s.pause, s.pen, s.layer, s.message};
 }
 
 }  // namespace ductus::motion::detail
@@ -298,6 +351,21 @@ Program compile(const Trajectory& input, const MachineProfile& m, OutputFormat f
     }
     for (const detail::Phase& p : tl.phases)
         if (p.kind == detail::PhaseKind::draw) r.drawing_s += p.duration;
+    // Per layer (section): its pen, pen-downs and pen-down length, in drawing order.
+    r.pens = tl.pens;
+    for (const Section& s : tl.sections) r.layers.push_back({s.layer, s.pen, s.pen_name, 0, 0.0});
+    for (std::size_t g = 0; g < tl.gestures.size(); ++g) {
+        auto& l = r.layers[tl.gesture_section[g]];
+        ++l.pen_downs;
+        const auto& s = tl.gestures[g].samples;
+        for (std::size_t i = 1; i < s.size(); ++i) l.pen_down_mm += distance(s[i - 1].position, s[i].position);
+    }
+    std::erase_if(r.layers, [](const ProgramReport::Layer& l) { return l.pen_downs == 0; });
+    for (const detail::Phase& p : tl.phases) {
+        if (p.kind != detail::PhaseKind::pause) continue;
+        ++r.pauses;
+        if (tl.sections[p.section].pause == PauseKind::pen_change) ++r.pen_changes;
+    }
     const double clock_mid = times ? cpu_now() : 0.0;
     Program program;
     switch (format) {

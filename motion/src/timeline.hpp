@@ -8,7 +8,9 @@
 
 namespace ductus::motion::detail {
 
-enum class PhaseKind { pen_up, pen_down, travel, draw };
+/// pause: waiting for the user (pen change, layer pause, next copy), no time on the program clock;
+/// wait: a timed delay the drawing asks for (AxiDraw's +D, --copy-delay).
+enum class PhaseKind { pen_up, pen_down, travel, draw, pause, wait };
 
 /// Trapezoidal (or triangular) speed profile over a straight line: accelerate at `accel` to
 /// `v_peak`, cruise, decelerate. Duration may be padded to a quantum by lowering v_peak.
@@ -33,11 +35,15 @@ struct Phase {
     std::uint32_t gesture = 0;       ///< index into Timeline::gestures (draw, and the pen phases around it)
     Trapezoid travel;                ///< travel only
     double z_time = 0.0;             ///< pen phases on a Z axis: time spent moving Z (rest is settle)
+    std::size_t section = 0;         ///< index into Timeline::sections
 };
 
 struct Timeline {
     std::vector<PlacedGesture> gestures;  ///< placed, guarded, ordered, time-scaled (own clocks)
     std::vector<Phase> phases;
+    std::vector<Section> sections;        ///< at least one (a default section without pauses)
+    std::vector<std::size_t> gesture_section;  ///< per gesture
+    std::vector<Pen> pens;
     TimeScaling scaling;
     Placement placement;
     std::size_t clipped = 0;
@@ -59,6 +65,9 @@ Timeline build_timeline(const Trajectory& input, const MachineProfile& m, const 
 Vec2 gesture_position(const PlacedGesture& g, double t, Vec2* velocity = nullptr);
 /// Position during a phase at local time t (0…duration).
 Vec2 phase_position(const Timeline& tl, const Phase& p, double t, Vec2* velocity = nullptr);
+
+/// The pause record of a pause phase whose command is `command` in the program.
+ProgramPause pause_record(const Timeline& tl, const Phase& ph, std::size_t command);
 
 Program emit_gcode(const Timeline& tl, const MachineProfile& m, ProgramReport& report);
 Program emit_ebb(const Timeline& tl, const MachineProfile& m, ProgramReport& report);

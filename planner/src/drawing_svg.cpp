@@ -3,6 +3,8 @@
 // stroke-dasharray says. What a pen cannot draw as the file shows it (text, images, clip paths,
 // fills, unresolved <use>, hidden layers) is counted into Trace::warnings, never dropped silently.
 #include <algorithm>
+#include <cstdint>
+#include <map>
 #include <cmath>
 #include <optional>
 #include <unordered_map>
@@ -11,6 +13,7 @@
 #include <pugixml.hpp>
 
 #include "drawing_detail.hpp"
+#include "ductus/planner/layers.hpp"
 #include "svg_path.hpp"
 
 namespace ductus::detail {
@@ -39,6 +42,11 @@ struct Ctx {
     bool dots = false;      // round or square caps: a zero-length dash draws a dot
     std::string dasharray;  // the inherited stroke-dasharray as written ("" or "none": solid)
     std::string dashoffset; // the inherited stroke-dashoffset as written
+    std::string stroke_colour;  // the inherited stroke paint, "#rrggbb" ("" when none or not a colour)
+    std::string fill_colour;    // the inherited fill paint, likewise (SVG's initial fill is black)
+    std::string stroke_width;   // the inherited stroke-width as written ("" for the initial 1)
+    bool in_layer = false;      // inside an Inkscape layer (sublayers belong to the outermost one)
+    std::uint32_t layer = 0;    // index into the trace's layers, with in_layer
     double ref_w = 100;     // the viewport in user units, for percentages
     double ref_h = 100;
     int depth = 0;
@@ -156,6 +164,7 @@ public:
             }
         }
         trace_.warnings = warnings();
+        trace_.layers = std::move(layers_);
         // Say why a drawing came out empty when the reader knows (only text, say), naming what to do.
         const bool drew = std::any_of(trace_.strokes.begin(), trace_.strokes.end(),
                                       [](const TraceStroke& s) { return !s.points.empty(); });
@@ -330,6 +339,7 @@ private:
         std::optional<double> h = absolute_mm("height");
         const auto vb = view_box(root, path);
         Ctx ctx;
+        ctx.fill_colour = "#000000";
         Affine to_mm;
         if (vb) {
             if (!w && !h) {
@@ -402,7 +412,10 @@ private:
         const auto mask = props.get("mask");
         if ((clip && !clip->empty() && *clip != "none") || (mask && !mask->empty() && *mask != "none")) ++clipped_;
 
-        if (name == "g" || name == "a" || name == "switch") {
+        if (name == "g" && !ctx.in_layer && std::string_view(attribute_local(el, "groupmode").value()) == "layer") {
+            if (!enter_layer(el, ctx)) return;  // a documentation layer: nothing in it is plotted
+            walk_children(el, ctx, path);
+        } else if (name == "g" || name == "a" || name == "switch") {
             walk_children(el, ctx, path);
         } else if (name == "svg") {
             nested_svg(el, ctx, path, nullptr);
@@ -433,8 +446,15 @@ private:
             if (v == "visible") ctx.visible = true;
             else if (v == "hidden" || v == "collapse") ctx.visible = false;
         });
-        with("fill", [&](const std::string& v) { ctx.filled = is_paint(v); });
-        with("stroke", [&](const std::string& v) { ctx.stroked = is_paint(v); });
+        with("fill", [&](const std::string& v) {
+            ctx.filled = is_paint(v);
+            ctx.fill_colour = normalise_colour(v).value_or("");
+        });
+        with("stroke", [&](const std::string& v) {
+            ctx.stroked = is_paint(v);
+            ctx.stroke_colour = normalise_colour(v).value_or("");
+        });
+        with("stroke-width", [&](const std::string& v) { ctx.stroke_width = v; });
         with("stroke-linecap", [&](const std::string& v) { ctx.dots = v == "round" || v == "square"; });
         with("stroke-dasharray", [&](const std::string& v) { ctx.dasharray = v; });
         with("stroke-dashoffset", [&](const std::string& v) { ctx.dashoffset = v; });
@@ -537,7 +557,90 @@ private:
         if (strokes.empty()) return;
         if (ctx.filled && !ctx.stroked) ++fill_only_;
         if (const auto pattern = dash_pattern(el, path, ctx)) strokes = dashed(strokes, *pattern, ctx.dots, el, path);
-        for (TraceStroke& s : strokes) trace_.strokes.push_back(std::move(s));
+        const std::uint32_t layer = layer_of(ctx);
+        for (TraceStroke& s : strokes) {
+            s.layer = layer;
+            trace_.strokes.push_back(std::move(s));
+        }
+    }
+
+    // ---- layers ----
+
+    /// Starts an Inkscape layer (AxiDraw's naming conventions, planner/layers.hpp); false for a
+    /// documentation layer, which is listed but not walked.
+    bool enter_layer(const pugi::xml_node& el, Ctx& ctx) {
+        std::string label = attribute_local(el, "label").value();
+        LayerInfo info = parse_layer_name(label.empty() ? std::string(el.attribute("id").value()) : label);
+        info.id = el.attribute("id").value();
+        if (options_.group_by != GroupBy::layer && !info.documentation) {
+            ctx.in_layer = true;  // its sublayers are not layers of their own either
+            return true;
+        }
+        layers_.push_back(std::move(info));
+        layer_colours_.emplace_back();
+        ctx.in_layer = true;
+        ctx.layer = static_cast<std::uint32_t>(layers_.size() - 1);
+        return !layers_.back().documentation;
+    }
+
+    /// The layer a shape drawn in `ctx` belongs to, noting its colour and width on the layer.
+    std::uint32_t layer_of(const Ctx& ctx) {
+        // A filled shape without a stroke is drawn as its outline in the fill's colour.
+        const std::string& colour = ctx.stroked ? ctx.stroke_colour : ctx.filled ? ctx.fill_colour : ctx.stroke_colour;
+        std::uint32_t k = 0;
+        if (options_.group_by == GroupBy::colour) {
+            const auto [it, added] = colour_layers_.try_emplace(colour, static_cast<std::uint32_t>(layers_.size()));
+            if (added) {
+                LayerInfo info;
+                info.name = colour.empty() ? std::string() : colour_name(colour);
+                layers_.push_back(std::move(info));
+                layer_colours_.emplace_back();
+            }
+            k = it->second;
+        } else if (options_.group_by == GroupBy::layer && ctx.in_layer) {
+            k = ctx.layer;
+        } else {
+            // Outside every layer (or group-by none): one layer, created where its first shape is.
+            if (!outside_layer_) {
+                outside_layer_ = static_cast<std::uint32_t>(layers_.size());
+                layers_.emplace_back();
+                layer_colours_.emplace_back();
+            }
+            k = *outside_layer_;
+        }
+        LayerInfo& l = layers_[k];
+        LayerColours& seen = layer_colours_[k];
+        if (!seen.first_seen) {
+            seen.first_seen = true;
+            l.colour = colour;
+            l.stroke_width_mm = stroke_width_mm(ctx);
+        }
+        if (!colour.empty() && std::find(seen.colours.begin(), seen.colours.end(), colour) == seen.colours.end()) {
+            seen.colours.push_back(colour);
+            l.colours = seen.colours.size();
+        }
+        return k;
+    }
+
+    /// The stroke width in output millimetres (the mean stretch of the transform); 0 when unreadable.
+    static double stroke_width_mm(const Ctx& ctx) {
+        double w = 1.0;  // SVG's initial stroke-width, in user units
+        if (!ctx.stroke_width.empty()) {
+            std::string_view v = ctx.stroke_width;
+            double unit = 1.0;
+            for (const char* u : {"px", "mm", "cm", "in", "pt", "pc"})
+                if (v.ends_with(u)) {
+                    unit = mm_per(u) * kPxPerMm;
+                    v.remove_suffix(2);
+                    break;
+                }
+            const auto n = parse_number(v);
+            if (!n || !std::isfinite(*n) || *n < 0) return 0.0;
+            w = *n * unit;
+        }
+        const double smax = ctx.m.max_scale();
+        const double smin = smax > 0.0 ? std::abs(ctx.m.a * ctx.m.d - ctx.m.b * ctx.m.c) / smax : 0.0;
+        return w * (smax + smin) / 2.0;
     }
 
     // ---- dashes ----
@@ -776,6 +879,15 @@ private:
     std::size_t clipped_ = 0;
     std::size_t hidden_elements_ = 0;
     std::vector<std::string> hidden_layers_;
+    // Layers as read (documentation layers included, without strokes).
+    std::vector<LayerInfo> layers_;
+    struct LayerColours {
+        bool first_seen = false;           ///< the layer has a shape (its colour and width are the first's)
+        std::vector<std::string> colours;  ///< distinct colours so far
+    };
+    std::vector<LayerColours> layer_colours_;
+    std::map<std::string, std::uint32_t> colour_layers_;   ///< group-by colour: colour → layer
+    std::optional<std::uint32_t> outside_layer_;
 };
 
 }  // namespace

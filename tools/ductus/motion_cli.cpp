@@ -157,7 +157,48 @@ void add_geometry_flags(CLI::App* cmd, GeometryFlags& f) {
     cmd->add_flag("--no-join", f.no_join,
                   "Exact geometry: lift the pen between every two paths of the file, even where one continues the other");
     cmd->add_flag("--strict", f.strict, "Treat warnings (content not drawn, tolerance missed) as errors: exit 2, no output");
+    LayerFlags& l = f.paths;
+    cmd->add_option("--layer", l.layers,
+                    "Plot only this layer (name, or AxiDraw layer number: the name's leading integer); repeatable. Layers keep "
+                    "their place on the page");
+    cmd->add_option("--layer-order", l.layer_order, "document: as in the file; number: by layer number")
+        ->capture_default_str()
+        ->check(CLI::IsMember({"document", "number"}));
+    cmd->add_option("--group-by", l.group_by,
+                    "What makes a layer (one pen each): layer (Inkscape layers), colour (stroke colour) or none")
+        ->capture_default_str()
+        ->check(CLI::IsMember({"layer", "colour", "color", "none"}));
+    cmd->add_option("--pens", l.pens,
+                    "Pen table JSON ({\"pens\": [{\"name\", \"colour\", \"width_mm\", \"speed_mm_s\", \"down_percent\", \"layers\"}]}); "
+                    "default: the machine profile's pen_change.pens, else a pen per layer colour");
+    cmd->add_option("--copies", l.copies, "Plot the drawing this many times, pausing for a new sheet between copies")
+        ->capture_default_str()
+        ->check(CLI::Range(1, 1000));
+    cmd->add_option("--copy-delay", l.copy_delay, "Wait this many seconds between copies instead of pausing")->check(CLI::NonNegativeNumber);
+    cmd->add_flag("--no-optimise,--no-optimize", [&l](std::int64_t) { l.optimise = false; },
+                  "Exact geometry: keep the file's path order and direction (paths that continue one another are still joined)");
+    cmd->add_option("--merge-tolerance", l.merge_tolerance,
+                    "Exact geometry: join paths whose ends lie this close, mm at plotted size (reversing where needed)")
+        ->capture_default_str()
+        ->check(CLI::PositiveNumber);
+    cmd->add_option("--min-length", l.min_length, "Exact geometry: drop paths shorter than this, mm at plotted size")
+        ->check(CLI::NonNegativeNumber);
 }
+
+namespace {
+
+/// What the user should know about the layers: documentation layers skipped, several colours in one layer.
+void layer_notes(const Trace& whole, const Trace& selected, GroupBy group_by, std::vector<std::string>& notes) {
+    std::string docs;
+    for (const LayerInfo& l : whole.layers)
+        if (l.documentation) docs += (docs.empty() ? "'" : ", '") + l.name + "'";
+    if (!docs.empty()) notes.push_back("documentation layer(s) " + docs + " not plotted (AxiDraw's '%' convention)");
+    if (group_by == GroupBy::layer && selected.layers.size() <= 1 && !selected.layers.empty() && selected.layers.front().colours > 1)
+        notes.push_back(std::to_string(selected.layers.front().colours) +
+                        " stroke colours in one layer, drawn with one pen: --group-by colour draws each colour with a pen of its own");
+}
+
+}  // namespace
 
 PreparedInput prepare_input(const std::string& path, const motion::MachineProfile& m, const LayoutFlags& layout,
                             const GeometryFlags& geometry, double rate_hz) {
@@ -185,68 +226,159 @@ PreparedInput prepare_input(const std::string& path, const motion::MachineProfil
     }
     DrawingReadOptions ro;
     ro.svg_tolerance_mm = std::min(ro.svg_tolerance_mm, 0.25 * geometry.tolerance);
-    Trace trace = read_drawing(text, source, format, ro);
-    for (const DrawingWarning& w : trace.warnings) {
+    ro.group_by = parse_group_by(geometry.paths.group_by);
+    Trace whole = read_drawing(text, source, format, ro);
+    for (const DrawingWarning& w : whole.warnings) {
         in.warnings.push_back(source + ": " + w.message);
         in.not_drawn.emplace_back(w.kind, w.count);
     }
-    in.options = layout.options(trace.page);
-    in.reference = trace_polylines(trace);
-    const bool exact = geometry.geometry == "exact" || (geometry.geometry == "auto" && !has_times(trace) &&
+    in.options = layout.options(whole.page);
+    const bool exact = geometry.geometry == "exact" || (geometry.geometry == "auto" && !has_times(whole) &&
                                                          format != DrawingFormat::Gml && format != DrawingFormat::Json000000book);
     in.geometry = exact ? "exact" : "sigma";
     in.options.layout.slack_mm = geometry.tolerance;
-    // Speeds and tolerances are in plotted millimetres: find the placement's scale first.
+    // Speeds and tolerances are in plotted millimetres: find the placement's scale first, from the
+    // whole drawing, so that a selection of layers keeps its place on the page.
     std::vector<Vec2> points;
-    for (const auto& l : in.reference) points.insert(points.end(), l.begin(), l.end());
+    for (const TraceStroke& s : whole.strokes)
+        for (const TracePoint& p : s.points) points.push_back(p.position);
     const auto bounds = motion::rotated_bounds(points, in.options.layout.rotation_deg);
     double scale = 1.0;
     motion::Placement placement;
-    if (bounds) placement = motion::place_drawing(*bounds, m, in.options.layout, geometry.tolerance, true);
-    if (bounds) scale = placement.scale;
+    if (bounds) {
+        placement = motion::place_drawing(*bounds, m, in.options.layout, geometry.tolerance, true);
+        scale = placement.scale;
+        in.options.layout.place_by = *bounds;
+    }
     if (format == DrawingFormat::Svg && scale > 1.0) {
         // Enlarged: flatten the curves again, finer by the scale, so they stay within the tolerance on paper.
         ro.svg_tolerance_mm /= scale;
-        trace = read_drawing(text, source, format, ro);
-        in.reference = trace_polylines(trace);
+        whole = read_drawing(text, source, format, ro);
     }
-    if (exact) {
-        // Paths that continue one another are drawn without lifting (axicli's "connect adjoining
-        // paths"); with --order they are reordered nearest-first from home, reversed where shorter.
-        const double gap = std::min(0.01, 0.1 * geometry.tolerance) / scale;
-        PathOrderStats st;
-        if (layout.order) {
-            trace = order_paths(trace, placement.to_machine.inverse().apply(m.home), gap, &st);
-            in.options.layout.reorder = false;
-        } else if (!geometry.no_join) {
-            trace = join_adjoining(trace, gap, &st);
+    const LayerOrder order = parse_layer_order(geometry.paths.layer_order);
+    const Trace trace = select_layers(whole, geometry.paths.layers, order, source);
+    in.reference = trace_polylines(trace);
+    layer_notes(whole, trace, ro.group_by, in.notes);
+
+    // Pens: the --pens file, else the machine's table; layers without one get a pen of their colour.
+    const std::vector<motion::Pen> table = geometry.paths.pens.empty() ? m.pen_change.pens : motion::read_pen_file(geometry.paths.pens);
+    std::vector<LayerInfo> layers = trace.layers;
+    if (layers.empty()) layers.emplace_back();
+    const motion::PenAssignment pens = motion::assign_pens(layers, table);
+    std::vector<motion::Section> sections = motion::layer_sections(layers, pens);
+    in.options.pens = pens.pens;
+    if (m.pen.kind != motion::PenKind::ebb)
+        for (motion::Section& s : sections)
+            if (std::exchange(s.pen_down_percent, std::nullopt) && in.notes.size() < 64)
+                in.notes.push_back("pen-down heights per pen or layer (+H, down_percent) are set on EBB machines only; '" + m.name +
+                                   "' uses its profile's pen-down for every layer");
+
+    const Vec2 home = placement.to_machine.inverse().apply(m.home);
+    const Vec2 park = placement.to_machine.inverse().apply(m.park());
+    PathTimingOptions timing = machine_path_timing(m, geometry.speed);
+    const double machine_speed = timing.peak_speed;
+    timing.peak_speed /= scale;
+    timing.acceleration /= scale;
+    timing.jerk /= scale;
+    timing.junction_deviation /= scale;
+    timing.rate_hz = rate_hz;
+    const double gap = std::min(0.01, 0.1 * geometry.tolerance) / scale;
+    ReconstructOptions ro_sigma;
+    ro_sigma.tolerance = geometry.tolerance / scale;
+    if (!exact && geometry.speed > 0.0) throw InputError("--speed applies to --geometry exact (ΣΛ strokes keep their own timing)");
+
+    // Each layer on its own: optimised (exact geometry), timed with its pen's speed, appended to one
+    // trajectory whose pen-down runs the sections count.
+    motion::ProgramReport::Unoptimised before;
+    PathOrderStats total;
+    Vec2 at = home, at_before = home;
+    std::uint32_t segment_base = 0;
+    double t_base = 0.0;
+    std::vector<Trace> parts = split_layers(trace);
+    std::vector<motion::Section> placed_sections;
+    for (std::size_t li = 0; li < parts.size(); ++li) {
+        Trace& part = parts[li];
+        motion::Section section = sections[li];
+        if (section.pause != motion::PauseKind::none && (li > 0 || section.pause == motion::PauseKind::pause)) {
+            before.pen_up_mm += distance(at_before, park) * scale;  // both orders park here
+            at = at_before = park;
         }
+        before.pen_downs += part.strokes.size();
+        before.pen_up_mm += travel_length(part, at_before) * scale;
+        at_before = part.strokes.empty() ? at_before : part.strokes.back().points.back().position;
+        Trajectory timed;
+        if (exact) {
+            PathOrderStats st;
+            if (geometry.paths.optimise && !geometry.no_join) part = order_paths(part, at, gap, &st);
+            else if (!geometry.no_join) part = join_adjoining(part, gap, &st);
+            else st.strokes_in = st.strokes_out = part.strokes.size();
+            total.strokes_in += st.strokes_in;
+            total.strokes_out += st.strokes_out;
+            total.reversed += st.reversed;
+            PathTimingOptions t = timing;
+            const motion::Pen& pen = pens.pens[section.pen];
+            if (pen.speed_mm_s && geometry.speed <= 0.0) t.peak_speed = *pen.speed_mm_s / scale;
+            if (const auto& pct = layers[li].speed_percent; pct && geometry.speed <= 0.0) t.peak_speed = machine_speed / 0.8 * *pct / 100.0 / scale;
+            timed = time_path(part, t);
+        } else {
+            timed = sample_plan(reconstruct(part, ro_sigma).plan, rate_hz);
+        }
+        if (!part.strokes.empty()) at = part.strokes.back().points.back().position;
+        section.first_gesture = static_cast<std::uint32_t>(motion::pen_down_runs(in.trajectory));
+        placed_sections.push_back(std::move(section));
+        std::uint32_t top = 0;
+        for (Sample s : timed.samples) {
+            s.segment += segment_base;
+            s.t += t_base;
+            top = std::max(top, s.segment);
+            in.trajectory.samples.push_back(s);
+        }
+        segment_base = top + 1;
+        t_base = in.trajectory.end_time() + 1.0;
+    }
+    before.pen_up_mm += distance(at_before, home) * scale;
+    const int copies = geometry.paths.copies;
+    if (copies < 1 || copies > 1000) throw InputError("--copies must be 1…1000");
+    if (copies > 1) {
+        // The whole drawing again on a new sheet: a pause (or --copy-delay) before each copy.
+        const std::size_t runs = motion::pen_down_runs(in.trajectory);
+        const std::size_t samples = in.trajectory.samples.size();
+        const std::size_t per_copy = placed_sections.size();
+        const motion::Pen& first_pen = pens.pens[placed_sections.front().pen];
+        for (int c = 1; c < copies; ++c) {
+            for (std::size_t k = 0; k < per_copy; ++k) {
+                motion::Section s = placed_sections[k];
+                s.first_gesture += static_cast<std::uint32_t>(runs * static_cast<std::size_t>(c));
+                if (k == 0) {
+                    s.pause = geometry.paths.copy_delay > 0.0 ? motion::PauseKind::none : motion::PauseKind::copy;
+                    s.message = motion::pause_message(motion::PauseKind::copy, s.pen, first_pen, s.layer);
+                    s.delay_s += geometry.paths.copy_delay;
+                }
+                placed_sections.push_back(std::move(s));
+            }
+            for (std::size_t i = 0; i < samples; ++i) {
+                Sample s = in.trajectory.samples[i];
+                s.segment += segment_base * static_cast<std::uint32_t>(c);
+                s.t += t_base * c;
+                in.trajectory.samples.push_back(s);
+            }
+        }
+        before.pen_downs *= static_cast<std::size_t>(copies);
+        before.pen_up_mm *= copies;
+    }
+    in.unoptimised = before;
+    in.options.sections = std::move(placed_sections);
+    if (exact) {
+        in.options.derivative_window_s = 0.01;
+        in.options.layout.reorder = false;  // done above, with reversal, per layer
         char line[240];
-        if (layout.order)
-            std::snprintf(line, sizeof line, "--order: %zu paths drawn as %zu pen-down stroke%s (%zu reversed), pen-up travel %.0f mm → %.0f mm",
-                          st.strokes_in, st.strokes_out, st.strokes_out == 1 ? "" : "s", st.reversed, st.travel_before * scale,
-                          st.travel_after * scale);
-        else if (st.strokes_in > st.strokes_out)
-            std::snprintf(line, sizeof line, "%zu paths joined where one continues the next: %zu pen-down stroke%s (--no-join keeps them apart)",
-                          st.strokes_in, st.strokes_out, st.strokes_out == 1 ? "" : "s");
+        if (total.strokes_in > total.strokes_out || total.reversed > 0)
+            std::snprintf(line, sizeof line, "%zu paths drawn as %zu pen-down stroke%s (%zu reversed)%s", total.strokes_in, total.strokes_out,
+                          total.strokes_out == 1 ? "" : "s", total.reversed,
+                          geometry.paths.optimise ? " by joining and ordering per layer (--no-optimise keeps the file's order)" : "");
         else
             line[0] = '\0';
         in.path_order = line;
-        PathTimingOptions t = machine_path_timing(m, geometry.speed);
-        t.peak_speed /= scale;
-        t.acceleration /= scale;
-        t.jerk /= scale;
-        t.junction_deviation /= scale;
-        t.rate_hz = rate_hz;
-        in.trajectory = time_path(trace, t);
-        in.options.derivative_window_s = 0.01;
-    } else {
-        if (geometry.speed > 0.0) throw InputError("--speed applies to --geometry exact (ΣΛ strokes keep their own timing)");
-        // Strokes are added and refined until the ΣΛ path is within the tolerance of the input
-        // (measured again on the program; what cannot be met is reported there).
-        ReconstructOptions ro_sigma;
-        ro_sigma.tolerance = geometry.tolerance / scale;
-        in.trajectory = sample_plan(reconstruct(trace, ro_sigma).plan, rate_hz);
     }
     return in;
 }
@@ -262,6 +394,8 @@ CompiledInput compile_input(const std::string& path, const motion::MachineProfil
     r.warnings.insert(r.warnings.begin(), in.warnings.begin(), in.warnings.end());
     r.not_drawn = in.not_drawn;
     if (!in.path_order.empty()) r.notes.push_back(in.path_order);
+    r.notes.insert(r.notes.end(), in.notes.begin(), in.notes.end());
+    r.unoptimised = in.unoptimised;
     if (!in.reference.empty()) {
         const motion::Affine2& t = r.placement.to_machine;
         for (auto& line : in.reference)

@@ -39,14 +39,30 @@ struct LayoutFlags {
 /// --no-auto-rotate, --order and --clip to a subcommand.
 void add_layout_flags(CLI::App* cmd, LayoutFlags& flags);
 
+/// Layers, pens and path optimisation (planner/layers.hpp, planner/path_order.hpp, motion/pens.hpp).
+struct LayerFlags {
+    std::vector<std::string> layers;   ///< --layer: only these (names or numbers)
+    std::string layer_order = "document";
+    std::string group_by = "layer";
+    std::string pens;                  ///< --pens FILE (replaces the machine profile's pen table)
+    int copies = 1;
+    double copy_delay = 0.0;           ///< > 0: wait this long between copies instead of pausing
+    bool optimise = true;              ///< exact geometry: join, dedupe and reorder paths per layer
+    double merge_tolerance = 0.05;     ///< mm at plotted size: path ends this close are joined
+    double min_length = 0.0;           ///< mm at plotted size: shorter paths are dropped
+};
+
 struct GeometryFlags {
     std::string geometry = "auto";  ///< exact | sigma | auto (exact for drawings without timing)
     double tolerance = 0.1;         ///< mm at plotted size
     double speed = 0.0;             ///< exact geometry: peak pen-down speed, mm/s (0 = from the machine)
     bool strict = false;            ///< warnings are errors (exit 2)
     bool no_join = false;           ///< exact geometry: keep every pen lift of the file
+    LayerFlags paths;
 };
-/// Adds --geometry, --tolerance, --speed, --no-join and --strict.
+/// Adds --geometry, --tolerance, --speed, --no-join, --strict and the layer, pen and path flags
+/// (--layer, --layer-order, --group-by, --pens, --copies, --copy-delay, --no-optimise,
+/// --merge-tolerance, --min-length).
 void add_geometry_flags(CLI::App* cmd, GeometryFlags& flags);
 
 /// An input made ready for a machine: its trajectory in drawing units, the options that place it,
@@ -59,6 +75,8 @@ struct PreparedInput {
     std::vector<std::string> warnings;        ///< from the reader
     std::vector<std::pair<std::string, std::size_t>> not_drawn;  ///< the reader's counts by kind
     std::string path_order;                   ///< what joining/ordering did, for the report's notes
+    std::vector<std::string> notes;           ///< layers skipped, colours in one layer, pen heights
+    std::optional<motion::ProgramReport::Unoptimised> unoptimised;  ///< pen-downs and pen-up travel in file order
 };
 PreparedInput prepare_input(const std::string& path, const motion::MachineProfile& m, const LayoutFlags& layout,
                             const GeometryFlags& geometry, double rate_hz);

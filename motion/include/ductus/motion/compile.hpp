@@ -7,6 +7,7 @@
 
 #include "ductus/motion/machine.hpp"
 #include "ductus/motion/page.hpp"
+#include "ductus/motion/pens.hpp"
 #include "ductus/motion/program.hpp"
 #include "ductus/motion/time_scaling.hpp"
 #include "ductus/planner/trajectory.hpp"
@@ -17,6 +18,9 @@ namespace ductus::motion {
 struct LayoutOptions : PageOptions {
     bool reorder = false;  ///< greedy nearest-neighbour order of gestures (each keeps its direction)
     double slack_mm = 0.0; ///< samples at most this far outside the work area are moved onto its edge
+    /// The bounds to place (drawing units, after rotation) instead of the trajectory's own: a
+    /// selection of layers stays where it is in the whole drawing.
+    std::optional<Box2> place_by;
 };
 
 enum class OutputFormat { gcode, ebb, setpoints };
@@ -27,6 +31,10 @@ struct CompileOptions {
     /// > 0: actuator derivatives for the time scale over this window (compute_time_scaling), for
     /// exact-geometry paths whose vertices are corners in no time.
     double derivative_window_s = 0.0;
+    /// Layers and pens (pens.hpp), in drawing order; empty: one section, no pauses. Gestures are
+    /// reordered (LayoutOptions::reorder) only within a section.
+    std::vector<Section> sections;
+    std::vector<Pen> pens;
 };
 
 /// One pen-down run in machine mm on its own clock (samples[0].t = 0), after layout.
@@ -56,6 +64,12 @@ std::size_t guard_envelope(std::vector<PlacedGesture>& gestures, const MachinePr
 
 /// Greedy nearest-neighbour order starting from the machine's home.
 void order_gestures(std::vector<PlacedGesture>& gestures, Vec2 home);
+
+/// The section (index into `sections`) of the pen-down run `gesture` of the input; 0 without sections.
+std::size_t section_of(const std::vector<Section>& sections, std::uint32_t gesture);
+
+/// Pen-down runs of a trajectory (what layout() turns into gestures).
+std::size_t pen_down_runs(const Trajectory& t);
 
 /// The whole program as a trajectory on the program clock: pen-down samples (time-scaled), pen-up
 /// travel and pen settle waits. This is what `ductus sample --machine` writes.

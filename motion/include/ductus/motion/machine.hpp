@@ -2,12 +2,14 @@
 // A machine profile: what one plotter or arm can do. Value type, loaded from JSON (docs/machines.md);
 // presets ship under data/machines/*.json and are compiled into the library.
 #include <array>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
 
 #include <nlohmann/json_fwd.hpp>
 
+#include "ductus/motion/pens.hpp"
 #include "ductus/planner/vec2.hpp"
 
 namespace ductus::motion {
@@ -126,6 +128,13 @@ struct PageFrame {
     friend bool operator==(const PageFrame&, const PageFrame&) = default;
 };
 
+/// Where the pen waits while the user changes it (pens.hpp), and the pens the machine has.
+struct PenChangeSettings {
+    std::optional<Vec2> park;  ///< machine mm; default: home
+    std::vector<Pen> pens;     ///< the machine's pen table (a --pens file replaces it)
+    friend bool operator==(const PenChangeSettings&, const PenChangeSettings&) = default;
+};
+
 struct MachineProfile {
     std::string name;
     std::string description;
@@ -139,7 +148,9 @@ struct MachineProfile {
     SetpointSettings setpoints;
     TravelSettings travel;
     PageFrame page;
+    PenChangeSettings pen_change;
     Vec2 home{0.0, 0.0};  ///< where the program starts and ends (machine mm)
+    [[nodiscard]] Vec2 park() const { return pen_change.park.value_or(home); }
     friend bool operator==(const MachineProfile&, const MachineProfile&) = default;
 };
 

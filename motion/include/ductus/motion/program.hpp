@@ -12,6 +12,7 @@
 
 #include "ductus/motion/machine.hpp"
 #include "ductus/motion/page.hpp"
+#include "ductus/motion/pens.hpp"
 #include "ductus/planner/vec2.hpp"
 
 namespace ductus::motion {
@@ -23,6 +24,7 @@ enum class CommandKind {
     draw,      ///< pen-down motion (G1 / SM / pen-down set-point)
     travel,    ///< pen-up motion (G0 / SM / pen-up set-point)
     dwell,     ///< waiting only (G4 that is not a pen settle)
+    pause,     ///< waiting for the user: a pen change or a pause (G-code M0; EBB/set-points: host side, no text)
     footer,    ///< end of program
 };
 
@@ -46,12 +48,15 @@ struct Program {
     std::array<std::string, 2> actuator_names{};
     double setpoint_rate_hz = 0.0;    ///< set-points only
     std::vector<Command> commands;
+    std::vector<ProgramPause> pauses;  ///< where the program waits for the user, in order
 
     [[nodiscard]] double duration() const {
         return commands.empty() ? 0.0 : commands.back().start_s + commands.back().duration_s;
     }
     /// The program as a file: G-code lines and EBB commands ending in "\n" (the EBB link sends each
-    /// command with the CR the board wants), set-points as CSV "t,<a>,<b>,pen" with a header.
+    /// command with the CR the board wants), set-points as CSV "t,<a>,<b>,pen" with a header. Each
+    /// pause is preceded by a comment line "; pause: MESSAGE" (G-code, EBB; "# pause: …" in CSV)
+    /// that `ductus plot` reads back as the prompt.
     [[nodiscard]] std::string text() const;
     /// Set-points as JSON lines: {"t":…,"q":[a,b],"pen":0|1,"x":…,"y":…} (one object per line).
     [[nodiscard]] std::string setpoints_jsonl() const;
@@ -100,6 +105,24 @@ struct ProgramReport {
     std::vector<std::string> warnings;            ///< what the user should know: content not drawn, tolerance missed, …
     std::vector<std::pair<std::string, std::size_t>> not_drawn;  ///< the reader's counts by kind (text, image, clip-path, …)
     std::vector<std::string> notes;               ///< what was done that is worth knowing (paths joined, reordered)
+    // Layers and pens (pens.hpp).
+    struct Layer {
+        std::string name;
+        std::size_t pen = 0;        ///< users count from 1
+        std::string pen_name;
+        std::size_t pen_downs = 0;
+        double pen_down_mm = 0.0;
+    };
+    std::vector<Layer> layers;         ///< per section, in drawing order
+    std::vector<Pen> pens;
+    std::size_t pen_changes = 0;       ///< pauses for another pen
+    std::size_t pauses = 0;            ///< all pauses (pen changes, layer pauses, copies)
+    /// The same measures before path optimisation (file order, every path its own pen-down).
+    struct Unoptimised {
+        std::size_t pen_downs = 0;
+        double pen_up_mm = 0.0;
+    };
+    std::optional<Unoptimised> unoptimised;
 };
 
 nlohmann::json report_to_json(const ProgramReport& r);

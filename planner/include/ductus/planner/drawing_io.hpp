@@ -6,6 +6,7 @@
 #include <string>
 #include <string_view>
 
+#include "ductus/planner/layers.hpp"
 #include "ductus/planner/trace.hpp"
 #include "ductus/planner/vec2.hpp"
 
@@ -24,6 +25,7 @@ struct DrawingReadOptions {
     double svg_tolerance_mm = 0.05;          ///< maximum distance of the flattened polyline from SVG curves
     std::size_t max_points = 20'000'000;     ///< more points than this is refused as an absurd input
     double max_abs_coordinate = 1e9;         ///< larger coordinates (after units and transforms) are refused
+    GroupBy group_by = GroupBy::layer;       ///< SVG: what makes a layer (Trace::layers)
 };
 
 /// Reads a drawing from `text`; `source` names it in error messages. With DrawingFormat::Unknown the
