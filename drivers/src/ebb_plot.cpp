@@ -170,32 +170,87 @@ PlotResult plot_ebb(Transport& t, const Clock& clock, const EbbPlotJob& job, con
         throw link::LinkTimeout(with_journal(e.what(), journal.get()));
     }
     result.resumed_at = static_cast<std::size_t>(first);
-    for (std::size_t i = static_cast<std::size_t>(first); i < job.lines.size(); ++i) lines.push_back({job.lines[i], static_cast<long>(i)});
-
-    link::EbbSession s(std::move(lines), job.options, clock.now());
+    // The program runs in parts split at its pauses: the board has no pause command, so the host
+    // sends up to a pause, lets the FIFO run out, waits for the user, and goes on. A resume that
+    // starts at a pause waits there again (the journal records no progress past an unanswered pause).
+    std::vector<std::size_t> ends;  // where each part ends (exclusive)
+    for (const PlotPause& p : job.pauses)
+        if (static_cast<long>(p.line) >= first && p.line < job.lines.size()) ends.push_back(p.line);
+    ends.push_back(job.lines.size());
+    std::size_t start = static_cast<std::size_t>(first);
     bool aborted = false;
-    const long base = first - 1;
-    try {
-        runner.run(
-            s,
-            [&](const link::EbbSession& x) {
-                if (journal) journal->progress(std::max(base, x.last_acked_index()), std::max(base, x.last_sent_index()));
-            },
-            [&](link::EbbSession& x) {
-                const Interrupt in = hooks.interrupt ? hooks.interrupt() : Interrupt::none;
-                if (in != Interrupt::none && !aborted) {
-                    // The EBB has no feed hold that keeps the FIFO: stop now, pen up.
-                    x.abort();
-                    aborted = true;
-                }
-                if (journal) journal->progress(std::max(base, x.last_acked_index()), std::max(base, x.last_sent_index()));
-                runner.progress(x, aborted ? "stopping" : (x.phase() == link::EbbPhase::Connecting ? "connecting" : "run"), base);
-            });
-    } catch (const TransportClosed& e) {
-        throw TransportClosed(with_journal(e.what(), journal.get()));
-    } catch (const link::LinkTimeout& e) {
-        throw link::LinkTimeout(with_journal(e.what(), journal.get()));
+    std::optional<link::EbbSession> last;
+    long base = first - 1;  // of the last part streamed
+    for (const std::size_t end : ends) {
+        for (std::size_t i = start; i < end; ++i) lines.push_back({job.lines[i], static_cast<long>(i)});
+        base = static_cast<long>(start) - 1;
+        if (!lines.empty()) {
+            last.emplace(std::move(lines), job.options, clock.now());
+            lines.clear();
+            link::EbbSession& s = *last;
+            try {
+                runner.run(
+                    s,
+                    [&](const link::EbbSession& x) {
+                        if (journal) journal->progress(std::max(base, x.last_acked_index()), std::max(base, x.last_sent_index()));
+                    },
+                    [&](link::EbbSession& x) {
+                        const Interrupt in = hooks.interrupt ? hooks.interrupt() : Interrupt::none;
+                        if (in != Interrupt::none && !aborted) {
+                            // The EBB has no feed hold that keeps the FIFO: stop now, pen up.
+                            x.abort();
+                            aborted = true;
+                        }
+                        if (journal) journal->progress(std::max(base, x.last_acked_index()), std::max(base, x.last_sent_index()));
+                        runner.progress(x, aborted ? "stopping" : (x.phase() == link::EbbPhase::Connecting ? "connecting" : "run"), base);
+                    });
+            } catch (const TransportClosed& e) {
+                throw TransportClosed(with_journal(e.what(), journal.get()));
+            } catch (const link::LinkTimeout& e) {
+                throw link::LinkTimeout(with_journal(e.what(), journal.get()));
+            }
+            result.lines_sent += s.lines_sent();
+            result.ok += s.lines_acked();
+            result.errors += s.errors();
+            if (aborted || s.phase() != link::EbbPhase::Done) break;
+        }
+        if (end >= job.lines.size()) break;
+        // The pause before line `end`: wait until the board has run its FIFO out, then ask.
+        const auto pause = std::find_if(job.pauses.begin(), job.pauses.end(), [&](const PlotPause& p) { return p.line == end; });
+        try {
+            runner.query({}, true);
+        } catch (const TransportClosed& e) {
+            throw TransportClosed(with_journal(e.what(), journal.get()));
+        } catch (const link::LinkTimeout& e) {
+            throw link::LinkTimeout(with_journal(e.what(), journal.get()));
+        }
+        if (hooks.on_pause) hooks.on_pause(*pause, static_cast<std::size_t>(pause - job.pauses.begin()) + 1, job.pauses.size());
+        HoldChoice c = HoldChoice::resume;
+        while (hooks.pause_choice) {
+            c = hooks.pause_choice();
+            if (hooks.interrupt && hooks.interrupt() != Interrupt::none) c = HoldChoice::abort;
+            if (c != HoldChoice::pending) break;
+            std::array<char, 256> drain{};
+            (void)t.read(drain, job.poll_s);  // nothing is expected; keeps the wait from spinning
+        }
+        if (c == HoldChoice::abort) {
+            // The board stands parked with the pen up; the journal ends before the pause, so a resume asks again.
+            result.failure = "stopped at pause " + std::to_string(pause - job.pauses.begin() + 1) + " (" + pause->message + ")";
+            result.duration_s = clock.now() - started;
+            result.aborted = true;
+            return result;
+        }
+        ++result.pauses;
+        if (pause->kind == "pen-change") ++result.pen_changes;
+        start = end;
     }
+    if (!last) {  // nothing left to send (a resume at the very end)
+        result.completed = true;
+        if (journal) journal->done();
+        result.duration_s = clock.now() - started;
+        return result;
+    }
+    const link::EbbSession& s = *last;
     if (aborted && s.phase() == link::EbbPhase::Done) {
         // Where ES left the board, so that --resume can finish the cut move and go on.
         try {
@@ -215,9 +270,6 @@ PlotResult plot_ebb(Transport& t, const Clock& clock, const EbbPlotJob& job, con
             // The board went away after the stop: the journal keeps the last progress.
         }
     }
-    result.lines_sent = s.lines_sent();
-    result.ok = s.lines_acked();
-    result.errors = s.errors();
     result.duration_s = clock.now() - started;
     result.aborted = aborted;
     if (s.phase() == link::EbbPhase::Done && !aborted) {

@@ -111,8 +111,12 @@ private:
         o.unlock_alarm = o.unlock_alarm || after_reset;  // the caller may allow $X (after an alarm, on resume)
         if (after_reset) o.wait_for_welcome = true;
         GrblStreamer s({}, o, clock_.now());
-        while (!s.finished()) cycle(s);
+        // A device held at rest (at an M0 of a plot that was cut off, or a feed hold) runs nothing
+        // more until cycle start: it is as settled as it gets, and the reset that follows clears it.
+        auto held = [&] { return s.last_status() && s.last_status()->state == "Hold:0"; };
+        while (!s.finished() && !held()) cycle(s);
         if (s.phase() == link::GrblPhase::Failed) throw WorkError(s.failure());
+        if (held()) return *s.last_status();
         link::GrblStatus st = s.last_status().value_or(link::GrblStatus{});
         // GRBL reports Idle during a G4 dwell and while an M3/M5 waits for its planner to empty,
         // with program lines still unread in its receive buffer: one Idle report does not mean it
@@ -148,6 +152,22 @@ private:
         }
         return std::min(longest, 60.0);
     }
+
+    /// `hi` lowered to the first program pause after line `acked` before it: an M0 is answered only
+    /// once the user went on, so one without its answer was not passed (the device stands at the
+    /// same place before and after it, and a resume must stop there again).
+    std::size_t cap_at_pause(long acked, std::size_t hi) const {
+        for (const PlotPause& p : job_.pauses)
+            if (static_cast<long>(p.line) > acked && p.line < hi) return p.line;
+        return hi;
+    }
+    /// The pause at `line`, if the program has one.
+    const PlotPause* pause_at(long line) const {
+        for (const PlotPause& p : job_.pauses)
+            if (static_cast<long>(p.line) == line) return &p;
+        return nullptr;
+    }
+    std::size_t pause_number(const PlotPause& p) const { return static_cast<std::size_t>(&p - job_.pauses.data()) + 1; }
 
     link::ResumePoint locate(const Journal& j, const link::GrblStatus& st);
     void stop_safely(GrblStreamer& s, const std::string& why);
@@ -197,7 +217,7 @@ link::ResumePoint Session::locate(const Journal& j, const link::GrblStatus& st) 
         return at;
     }
     const std::size_t lo = static_cast<std::size_t>(j.state.acked + 1);
-    const std::size_t hi = static_cast<std::size_t>(j.state.sent + 1);
+    const std::size_t hi = cap_at_pause(j.state.acked, static_cast<std::size_t>(j.state.sent + 1));
     // Lines up to the last acknowledged one are in the device; lines written after it may or may not
     // have arrived. The position (and the spindle, i.e. the servo pen) says how far it got.
     const auto found = link::locate_resume_point(job_.lines, states_, lo, hi, p, st.spindle);
@@ -280,7 +300,7 @@ void Session::stop_safely(GrblStreamer& s, const std::string& why) {
     if (w.last_status() && s.alarms() == 0) {
         const auto pos = work_position(*w.last_status(), wco_);
         const std::size_t lo = lower_bound_executed();
-        const std::size_t hi = static_cast<std::size_t>(sent_ + 1);
+        const std::size_t hi = cap_at_pause(acked_, static_cast<std::size_t>(sent_ + 1));
         // Prefer a line end; else the segment it stopped on.
         auto at = link::locate_resume_point(job_.lines, states_, lo, std::min(hi, job_.lines.size()), pos, w.last_status()->spindle, 0.02);
         if (!at) at = link::locate_resume_point(job_.lines, states_, lo, std::min(hi, job_.lines.size()), pos, 0.0, 0.02);
@@ -364,6 +384,8 @@ PlotResult Session::run() {
     }
     GrblStreamer s(std::move(lines), o, clock_.now());
     bool settings_checked = false, on_hold = false;
+    const PlotPause* pausing = nullptr;  // the program pause the device holds at
+    long passed_pause = -1;              // the last pause line the user went on from
     const double stream_started = clock_.now();
     try {
         while (!s.finished()) {
@@ -376,6 +398,26 @@ PlotResult Session::run() {
                 s.feed_hold();
                 on_hold = true;
                 if (hooks_.on_hold) hooks_.on_hold();
+            }
+            // A program pause: the device holds (Hold:0) at an M0 with everything before it done.
+            if (!on_hold && !pausing && state_ == "Hold:0" && sent_ > acked_) {
+                if (const PlotPause* p = pause_at(acked_ + 1); p && static_cast<long>(p->line) != passed_pause) {
+                    pausing = p;
+                    if (hooks_.on_pause) hooks_.on_pause(*p, pause_number(*p), job_.pauses.size());
+                }
+            }
+            if (pausing) {
+                const HoldChoice c = hooks_.pause_choice ? hooks_.pause_choice() : HoldChoice::resume;
+                if (c == HoldChoice::resume) {
+                    s.resume();
+                    passed_pause = static_cast<long>(pausing->line);
+                    ++result_.pauses;
+                    if (pausing->kind == "pen-change") ++result_.pen_changes;
+                    pausing = nullptr;
+                } else if (c == HoldChoice::abort) {
+                    stop_safely(s, "stopped at pause " + std::to_string(pause_number(*pausing)) + " (" + pausing->message + ")");
+                    break;
+                }
             }
             if (on_hold) {
                 const HoldChoice c = hooks_.hold_choice ? hooks_.hold_choice() : HoldChoice::abort;

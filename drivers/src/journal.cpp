@@ -35,6 +35,13 @@ Journal read_journal(const std::string& path) {
         j.header.estimated_s = h.value("estimated_s", 0.0);
         j.header.lines = h.at("lines").get<std::vector<std::string>>();
         j.header.planned_end_s = h.value("planned_end_s", std::vector<double>{});
+        if (const auto it = h.find("pauses"); it != h.end()) {
+            for (const auto& p : *it) {
+                const auto at = p.at("line").get<std::size_t>();
+                if (at >= j.header.lines.size()) throw InputError("journal '" + path + "': a pause after the last line");
+                j.header.pauses.push_back({at, p.value("message", ""), p.value("kind", "pause")});
+            }
+        }
     } catch (const json::exception& e) {
         throw InputError("journal '" + path + "' line 1: " + e.what());
     }
@@ -94,6 +101,10 @@ JournalWriter::JournalWriter(const std::string& path, const JournalHeader& h) : 
     json header = {{"format", "ductus-journal"}, {"version", 1},       {"protocol", h.protocol},
                    {"machine", h.machine},       {"port", h.port},     {"source", h.source},
                    {"estimated_s", h.estimated_s}, {"lines", h.lines}, {"planned_end_s", h.planned_end_s}};
+    if (!h.pauses.empty()) {
+        header["pauses"] = json::array();
+        for (const PlotPause& p : h.pauses) header["pauses"].push_back({{"line", p.line}, {"message", p.message}, {"kind", p.kind}});
+    }
     append(header.dump());
     // Make the new file's directory entry durable too.
     const auto slash = path.rfind('/');

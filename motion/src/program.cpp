@@ -39,7 +39,7 @@ std::string Program::text() const {
         for (std::size_t i = 0; i < commands.size(); ++i) {
             const Command& c = commands[i];
             for (; next_pause < pauses.size() && pauses[next_pause].command <= i; ++next_pause)
-                out += "# pause: " + pauses[next_pause].message + "\n";
+                out += "# pause (" + std::string(motion::to_string(pauses[next_pause].kind)) + "): " + pauses[next_pause].message + "\n";
             if (c.kind == CommandKind::pause) continue;
             append_number(out, c.start_s + c.duration_s, 6);
             out += ',';
@@ -61,7 +61,7 @@ std::string Program::text() const {
         const Command& c = commands[i];
         // The prompt travels with the file as a comment, so `ductus plot FILE` can ask for the right pen.
         for (; next_pause < pauses.size() && pauses[next_pause].command <= i; ++next_pause)
-            out += "; pause: " + pauses[next_pause].message + end;
+            out += "; pause (" + std::string(motion::to_string(pauses[next_pause].kind)) + "): " + pauses[next_pause].message + end;
         if (c.text.empty()) continue;
         out += c.text;
         out += end;

@@ -364,7 +364,16 @@ bool SimGrbl::run_ops() {
                 send("[MSG:Pgm End]\r\n");
                 break;
             case OpKind::Pause:
-                if (state_ != State::Check) start_hold();
+                // M0: GRBL holds (Hold:0) and answers the line only after cycle start '~'; the
+                // lines behind it wait in the receive buffer meanwhile.
+                if (state_ != State::Check) {
+                    if (!program_paused_) {
+                        start_hold();
+                        program_paused_ = true;
+                    }
+                    if (state_ == State::Hold) return false;
+                    program_paused_ = false;
+                }
                 break;
         }
         ++op_index_;
@@ -422,6 +431,7 @@ void SimGrbl::soft_reset() {
     ops_.clear();
     op_index_ = 0;
     pending_status_ = -1;
+    program_paused_ = false;
     rx_.clear();
     if (was_moving && options_.reset_delay_s > 0.0) {
         resetting_ = true;

@@ -57,6 +57,7 @@ struct PlotOptions {
     double wait_for_device = -1;
     double timeout_s = 5.0;
     double connect_timeout_s = 10.0;
+    std::string pen_change = "prompt";  ///< prompt | skip
     LayoutFlags layout;
     GeometryFlags geometry;
 };
@@ -185,6 +186,7 @@ void run_plot(const PlotOptions& o) {
         program.planned_end_s = journal->header.planned_end_s;
         program.estimated_s = journal->header.estimated_s;
         program.protocol = journal->header.protocol;
+        program.pauses = journal->header.pauses;
         if (!journal->header.machine.empty()) machine_name = journal->header.machine;
         if (port == "auto" && !journal->header.port.empty()) port = journal->header.port;
         if (machine_name.empty()) {
@@ -283,6 +285,27 @@ void run_plot(const PlotOptions& o) {
         bar.update(p.fraction, buf);
     };
     hooks.warn = [&](const std::string& w) { std::cerr << "\nductus: warning: " << w << "\n"; };
+    const bool ask = o.pen_change == "prompt";
+    hooks.on_pause = [&, ask](const drivers::PlotPause& p, std::size_t number, std::size_t total) {
+        std::cerr << "\nductus: pause " << number << " of " << total << ": " << p.message;
+        if (ask) std::cerr << ". Press Enter to go on, or [a] then Enter to stop here (pen up, park; --resume asks again): " << std::flush;
+        else std::cerr << " (--pen-change skip: going on)\n";
+    };
+    if (ask) {
+        hooks.pause_choice = [] {
+            pollfd p{STDIN_FILENO, POLLIN, 0};
+            if (::poll(&p, 1, 0) <= 0) return drivers::HoldChoice::pending;
+            char key = 0;
+            if (::read(STDIN_FILENO, &key, 1) <= 0) {
+                // No terminal to answer: stop safely rather than go on with the wrong pen.
+                std::cerr << "\nductus: no answer on standard input (end of file): stopping at the pause; use --pen-change skip "
+                             "to plot without stopping\n";
+                return drivers::HoldChoice::abort;
+            }
+            if (key == 'a' || key == 'A' || key == 'q' || key == 'Q') return drivers::HoldChoice::abort;
+            return key == '\n' || key == '\r' || key == 'r' || key == 'R' ? drivers::HoldChoice::resume : drivers::HoldChoice::pending;
+        };
+    }
     if (!o.adopt_settings) hooks.check_settings = [&](const link::GrblSettings& s) { return settings_warnings(m, s); };
 
     drivers::JournalHeader header;
@@ -293,6 +316,7 @@ void run_plot(const PlotOptions& o) {
     header.estimated_s = program.estimated_s;
     header.lines = program.lines;
     header.planned_end_s = program.planned_end_s;
+    header.pauses = program.pauses;
 
     drivers::PlotResult r;
     nlohmann::json link_json;
@@ -319,6 +343,7 @@ void run_plot(const PlotOptions& o) {
         job.journal_path = journal_path;
         job.header = header;
         job.resume = journal;
+        job.pauses = program.pauses;
         r = drivers::plot_ebb(*c.transport, c.clock(), job, hooks);
     } else {
         drivers::GrblPlotJob job;
@@ -335,6 +360,7 @@ void run_plot(const PlotOptions& o) {
         job.journal_path = journal_path;
         job.header = header;
         job.resume = journal;
+        job.pauses = program.pauses;
         r = drivers::plot_grbl(*c.transport, c.clock(), job, hooks);
     }
     bar.finish();
@@ -345,7 +371,10 @@ void run_plot(const PlotOptions& o) {
                             {"alarms", r.alarms},         {"duration_s", r.duration_s}, {"estimated_s", r.estimated_s},
                             {"completed", r.completed},   {"aborted", r.aborted},   {"port", c.name},
                             {"max_in_flight_bytes", r.max_in_flight}, {"resumed_at_line", r.resumed_at + 1},
-                            {"journal", journal_path},    {"warnings", r.warnings}};
+                            {"journal", journal_path},    {"warnings", r.warnings},
+                            {"pauses", r.pauses},
+                            {"pauses_planned", program.pauses.size()},
+                            {"pen_changes", r.pen_changes}};
         if (!r.failure.empty()) j["failure"] = r.failure;
         if (!link_json.is_null()) j["link"] = link_json;
         if (auto* a = dynamic_cast<sim::SimArm*>(c.device.get())) {
@@ -407,6 +436,10 @@ void setup_plot(CLI::App& root) {
     cmd->add_option("--connect-timeout", o->connect_timeout_s, "Seconds to wait for the device to answer at all")->capture_default_str()->check(CLI::PositiveNumber);
     cmd->add_option("--wait-for-device", o->wait_for_device, "Wait up to this many seconds for the device to be plugged in")->check(CLI::NonNegativeNumber);
     cmd->add_flag("--no-progress", o->no_progress, "No progress bar");
+    cmd->add_option("--pen-change", o->pen_change,
+                    "At pen changes and pauses: prompt (wait for Enter on the terminal) or skip (go on at once, for scripts and tests)")
+        ->capture_default_str()
+        ->check(CLI::IsMember({"prompt", "skip"}));
     add_layout_flags(cmd, o->layout);
     add_geometry_flags(cmd, o->geometry);
     cmd->add_flag("--json", o->json, "Print a JSON summary (lines_sent, ok, errors, alarms, duration_s, estimated_s)");

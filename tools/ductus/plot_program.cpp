@@ -66,6 +66,39 @@ void estimate_gcode_times(PlotProgram& p, const motion::MachineProfile& m) {
 
 namespace {
 
+/// M0 (program pause) or M1 (optional stop, which GRBL treats alike), in any spelling GRBL accepts.
+bool is_program_pause(const std::string& line) {
+    const std::string c = link::grbl_canonical_length_text(line);
+    for (std::size_t i = 0; i < c.size(); ++i) {
+        if (c[i] != 'M') continue;
+        std::size_t j = i + 1;
+        while (j < c.size() && c[j] == '0') ++j;
+        const bool digits_follow = j < c.size() && std::isdigit(static_cast<unsigned char>(c[j]));
+        if (!digits_follow && j > i + 1) return true;                                    // M0, M00
+        if (digits_follow && c[j] == '1' && (j + 1 == c.size() || !std::isdigit(static_cast<unsigned char>(c[j + 1])))) return true;  // M1
+    }
+    return false;
+}
+
+/// "; pause (KIND): MESSAGE" as Program::text() writes it (or "; pause: MESSAGE").
+std::optional<drivers::PlotPause> pause_comment(std::string_view line) {
+    constexpr std::string_view mark = "; pause";
+    if (!line.starts_with(mark)) return std::nullopt;
+    std::string_view rest = line.substr(mark.size());
+    drivers::PlotPause p;
+    if (rest.starts_with(" (")) {
+        const auto close = rest.find("):");
+        if (close == std::string_view::npos) return std::nullopt;
+        p.kind = std::string(rest.substr(2, close - 2));
+        rest.remove_prefix(close + 1);
+    }
+    if (!rest.starts_with(':')) return std::nullopt;
+    rest.remove_prefix(1);
+    while (!rest.empty() && rest.front() == ' ') rest.remove_prefix(1);
+    p.message = std::string(rest);
+    return p;
+}
+
 /// An EBB command's name (upper case) and its numeric fields; nullopt for a field that is no integer.
 std::string ebb_fields(std::string_view command, std::vector<std::optional<double>>& args) {
     args.clear();
@@ -169,14 +202,32 @@ PlotProgram load_plot_program(const std::string& path, const motion::MachineProf
         p.protocol = protocol;
         std::string line;
         std::size_t lineno = 0;
+        std::optional<drivers::PlotPause> prompt;  // from a "; pause (KIND): …" comment, for the next pause
         auto flush = [&] {
             ++lineno;
             while (!line.empty() && (line.back() == ' ' || line.back() == '\t')) line.pop_back();
+            if (auto comment = pause_comment(line)) {
+                prompt = std::move(comment);
+                // EBB has no pause command: the comment is the pause, before the next command.
+                if (p.protocol == "ebb") {
+                    prompt->line = p.lines.size();
+                    p.pauses.push_back(*std::exchange(prompt, std::nullopt));
+                }
+            }
             if (p.protocol == "grbl" && link::grbl_canonical_length_text(line).empty()) {
                 line.clear();
                 return;  // blank or comment-only: nothing for the device
             }
-            if (p.protocol == "ebb" && line.empty()) return;  // blank line
+            if (p.protocol == "ebb" && (line.empty() || line.front() == ';')) {
+                line.clear();
+                return;  // blank line or our comment
+            }
+            if (p.protocol == "grbl" && is_program_pause(line)) {
+                drivers::PlotPause pause = prompt.value_or(drivers::PlotPause{0, "program pause (" + line + "): continue when ready", "M0"});
+                pause.line = p.lines.size();
+                p.pauses.push_back(std::move(pause));
+                prompt.reset();
+            }
             if (p.protocol == "grbl" && link::grbl_canonical_length_text(line).size() > 79) {
                 throw InputError(path + ":" + std::to_string(lineno) + ": line longer than GRBL's 79 characters");
             }
@@ -195,6 +246,7 @@ PlotProgram load_plot_program(const std::string& path, const motion::MachineProf
         }
         if (!line.empty()) flush();
         if (p.lines.empty()) throw InputError(path + ": no commands");
+        std::erase_if(p.pauses, [&](const drivers::PlotPause& x) { return x.line >= p.lines.size(); });  // a pause at the very end waits for nothing
         if (p.protocol == "grbl") estimate_gcode_times(p, m);
         else estimate_ebb_times(p, m, path);
         return p;
@@ -203,7 +255,12 @@ PlotProgram load_plot_program(const std::string& path, const motion::MachineProf
     const motion::OutputFormat format = motion::native_format(m);
     const motion::Program program = compile_input(path, m, format, layout, geometry, 1000.0).program;
     p.protocol = format == motion::OutputFormat::ebb ? "ebb" : format == motion::OutputFormat::setpoints ? "setpoints" : "grbl";
-    for (const auto& c : program.commands) {
+    std::size_t next_pause = 0;
+    for (std::size_t i = 0; i < program.commands.size(); ++i) {
+        const auto& c = program.commands[i];
+        // A pause stands before the line that comes next (G-code: the M0 itself).
+        for (; next_pause < program.pauses.size() && program.pauses[next_pause].command <= i; ++next_pause)
+            p.pauses.push_back({p.lines.size(), program.pauses[next_pause].message, std::string(motion::to_string(program.pauses[next_pause].kind))});
         const double end = c.start_s + c.duration_s;
         if (format == motion::OutputFormat::setpoints) {
             p.lines.push_back(drivers::format_setpoint_line(end, c.joints[0], c.joints[1], c.pen_down));
@@ -216,6 +273,7 @@ PlotProgram load_plot_program(const std::string& path, const motion::MachineProf
     }
     p.estimated_s = program.duration();
     if (p.lines.empty()) throw InputError(path + ": nothing to plot");
+    std::erase_if(p.pauses, [&](const drivers::PlotPause& x) { return x.line >= p.lines.size(); });
     return p;
 }
 

@@ -7,6 +7,7 @@
 #include <string_view>
 #include <vector>
 
+#include "ductus/drivers/journal.hpp"
 #include "ductus/motion/compile.hpp"
 #include "ductus/motion/machine.hpp"
 #include "motion_cli.hpp"
@@ -19,6 +20,9 @@ struct PlotProgram {
     std::vector<double> planned_end_s;  ///< per line, on the program clock
     double estimated_s = 0;
     std::size_t untimed = 0;  ///< EBB commands the estimate leaves out (HM, L3)
+    /// Where the plot waits for the user: G-code at each M0 (the prompt from the "; pause: …"
+    /// comment before it), EBB where a "; pause: …" line stands, set-points from the compiled program.
+    std::vector<drivers::PlotPause> pauses;
 };
 
 /// What a program file speaks, from its extension: "grbl" (G-code: .gcode .nc .ngc .g .txt), "ebb"

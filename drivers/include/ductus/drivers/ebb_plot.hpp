@@ -17,6 +17,9 @@ struct EbbPlotJob {
     JournalHeader header;
     std::optional<Journal> resume;  ///< continue from this journal (appending to journal_path)
     double poll_s = 0.005;
+    /// Where the host waits for the user (the board has no pause): before these lines, once the
+    /// board has run everything before them.
+    std::vector<PlotPause> pauses;
 };
 
 /// What a resume sends before the program's remaining commands: the program's own pen-up command if

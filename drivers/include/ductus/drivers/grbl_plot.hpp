@@ -33,6 +33,11 @@ struct PlotHooks {
     std::function<void(const std::string&)> warn;
     /// `$$` as read at connect: return warnings (mismatch with the machine profile).
     std::function<std::vector<std::string>(const link::GrblSettings&)> check_settings;
+    /// A program pause (pen change, layer pause, new sheet) began: show its prompt. `number` counts
+    /// the pauses of the program from 1, of `total`.
+    std::function<void(const PlotPause&, std::size_t number, std::size_t total)> on_pause;
+    /// Non-blocking answer to that prompt (absent: go on at once).
+    std::function<HoldChoice()> pause_choice;
     /// Every bytes-in/bytes-out cycle, for tests and measurements.
     std::function<void(const link::GrblStreamer&)> observe;
 };
@@ -48,6 +53,9 @@ struct GrblPlotJob {
     std::optional<Journal> resume;        ///< continue from this journal (appending to journal_path)
     double poll_s = 0.005;                ///< read timeout per cycle
     double hold_timeout_s = 30;           ///< a feed hold must come to rest within this
+    /// Where the program waits for the user; each line is an M0, at which GRBL holds (Hold:0)
+    /// until cycle start '~' and answers the M0 only then.
+    std::vector<PlotPause> pauses;
 };
 
 struct PlotResult {
@@ -57,6 +65,8 @@ struct PlotResult {
     std::string failure;  ///< why it did not complete (empty when it did)
     std::size_t max_in_flight = 0;
     std::size_t resumed_at = 0;  ///< first program line of this run (0-based)
+    std::size_t pauses = 0;      ///< program pauses passed (pen changes, layer pauses, new sheets)
+    std::size_t pen_changes = 0; ///< of which pen changes
     std::optional<link::ResumePoint> stopped_at;
     link::GrblSettings settings;
     std::vector<std::string> warnings;

@@ -15,6 +15,15 @@
 
 namespace ductus::drivers {
 
+/// Where a plot waits for the user (a pen change, a layer pause, a new sheet): before program line
+/// `line` is executed. G-code: that line is the M0 the device holds at; EBB: the host waits there.
+struct PlotPause {
+    std::size_t line = 0;
+    std::string message;
+    std::string kind = "pause";  ///< pen-change | pause | copy (motion::PauseKind), or M0 for a file's own
+    friend bool operator==(const PlotPause&, const PlotPause&) = default;
+};
+
 struct JournalHeader {
     std::string protocol = "grbl";  ///< grbl | ebb
     std::string machine;            ///< profile name or path
@@ -23,6 +32,7 @@ struct JournalHeader {
     double estimated_s = 0;
     std::vector<std::string> lines;       ///< the program as streamed
     std::vector<double> planned_end_s;    ///< planned end time of each line (may be empty)
+    std::vector<PlotPause> pauses;        ///< in line order
 };
 
 struct JournalState {

@@ -55,7 +55,7 @@ struct Program {
     }
     /// The program as a file: G-code lines and EBB commands ending in "\n" (the EBB link sends each
     /// command with the CR the board wants), set-points as CSV "t,<a>,<b>,pen" with a header. Each
-    /// pause is preceded by a comment line "; pause: MESSAGE" (G-code, EBB; "# pause: …" in CSV)
+    /// pause is preceded by a comment line "; pause (KIND): MESSAGE" (G-code, EBB; "# pause …" in CSV)
     /// that `ductus plot` reads back as the prompt.
     [[nodiscard]] std::string text() const;
     /// Set-points as JSON lines: {"t":…,"q":[a,b],"pen":0|1,"x":…,"y":…} (one object per line).

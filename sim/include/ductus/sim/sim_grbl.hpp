@@ -124,6 +124,7 @@ private:
     double now_ = 0.0;
     State state_ = State::Idle;
     bool hold_complete_ = false;
+    bool program_paused_ = false;  ///< at an M0, holding until '~
     bool soft_limit_pending_ = false;
     bool critical_lock_ = false;   ///< after ALARM:2: nothing but ? and 0x18 until reset
     bool resetting_ = false;
