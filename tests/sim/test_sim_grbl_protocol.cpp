@@ -313,3 +313,41 @@ TEST_CASE("SimGrbl pen follows M3/M5 after the planner drains", "[sim][grbl]") {
     }
     CHECK(grbl.machine_position()[0] == Approx(20.0));
 }
+
+TEST_CASE("SimGrbl holds at M0 and answers it only after cycle start, as GRBL's program pause does", "[sim][grbl]") {
+    SimGrbl grbl(fast_options());
+    Loopback link(grbl);
+    link.read_line(1.0);
+    CHECK(ask(link, "G1 X20 F6000") == "ok");
+    // M0 waits for the move before it, then holds; the line behind it stays unread meanwhile.
+    link.write("M0\nG1 X40\n");
+    link.advance(1.0);
+    CHECK(grbl.state_name() == "Hold:0");
+    CHECK(grbl.machine_position()[0] == Approx(20.0));
+    std::string early = link.read(0.1);
+    CHECK(early.find("ok") == std::string::npos);
+    link.advance(2.0);
+    CHECK(grbl.machine_position()[0] == Approx(20.0));
+    link.write("~");
+    CHECK(link.read_line(1.0) == "ok");  // the M0
+    CHECK(link.read_line(1.0) == "ok");  // the move behind it
+    grbl.run_until_idle(10.0);
+    CHECK(grbl.machine_position()[0] == Approx(40.0));
+    CHECK(grbl.state_name() == "Idle");
+}
+
+TEST_CASE("SimGrbl: a soft reset at an M0 clears the pause and what was buffered behind it, with no alarm", "[sim][grbl]") {
+    SimGrbl grbl(fast_options());
+    Loopback link(grbl);
+    link.read_line(1.0);
+    link.write("G1 X10 F6000\nM0\nG1 X30\n");
+    link.advance(1.0);
+    CHECK(grbl.state_name() == "Hold:0");
+    link.drain();
+    link.write(std::string(1, '\x18'));
+    link.advance(1.0);
+    CHECK(link.read(0.2).find("Grbl 1.1h") != std::string::npos);
+    CHECK(grbl.state_name() == "Idle");
+    grbl.run_until_idle(5.0);
+    CHECK(grbl.machine_position()[0] == Approx(10.0));
+}
