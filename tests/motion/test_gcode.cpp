@@ -47,13 +47,6 @@ ParsedLine parse_line(const std::string& line) {
     return out;
 }
 
-double segment_distance(Vec2 p, Vec2 a, Vec2 b) {
-    const Vec2 d = b - a;
-    const double l2 = dot(d, d);
-    const double f = l2 > 0 ? std::clamp(dot(p - a, d) / l2, 0.0, 1.0) : 0.0;
-    return distance(p, a + f * d);
-}
-
 /// Position on a densely sampled trajectory at time t (linear interpolation).
 Vec2 at_time(const Trajectory& tr, double t) {
     const auto& s = tr.samples;

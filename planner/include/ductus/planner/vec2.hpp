@@ -1,5 +1,6 @@
 #pragma once
 // A plain 2-D vector: value type for positions, displacements and velocities.
+#include <algorithm>
 #include <cmath>
 
 namespace ductus {
@@ -24,6 +25,13 @@ constexpr double dot(Vec2 a, Vec2 b) { return a.x * b.x + a.y * b.y; }
 constexpr double cross(Vec2 a, Vec2 b) { return a.x * b.y - a.y * b.x; }
 inline double norm(Vec2 a) { return std::hypot(a.x, a.y); }
 inline double distance(Vec2 a, Vec2 b) { return norm(a - b); }
+/// Distance from q to the segment a–b (to the point a when the segment has no length).
+inline double segment_distance(Vec2 q, Vec2 a, Vec2 b) {
+    const Vec2 ab = b - a;
+    const double len2 = dot(ab, ab);
+    const double t = len2 > 0.0 ? std::clamp(dot(q - a, ab) / len2, 0.0, 1.0) : 0.0;
+    return distance(q, a + t * ab);
+}
 /// Counter-clockwise rotation by `angle` radians.
 inline Vec2 rotate(Vec2 a, double angle) {
     const double c = std::cos(angle);
