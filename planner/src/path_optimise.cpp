@@ -524,26 +524,29 @@ public:
     }
 
     /// Runs the pass; the chains come back in the new order, flipped where the pass reversed them.
+    /// A queue of chains to look at (don't-look bits): a chain leaves it when no move around it
+    /// helps and comes back when a move changes one of its links, so work follows the moves
+    /// rather than repeated sweeps over the whole drawing.
     void run(std::size_t& moves, bool& out_of_time) {
         const double t0 = thread_cpu_seconds();
         const std::uint64_t work_limit = kWorkPerChain * (static_cast<std::uint64_t>(n_) + 1000);
         std::uint64_t work = 0, next_clock = kClockEvery;
-        bool improved = n_ > 1;
-        while (improved && work < work_limit) {
-            improved = false;
-            for (std::uint32_t p = 0; p < n_ && work < work_limit; ++p) {
-                if (work >= next_clock) {
-                    next_clock = work + kClockEvery;
-                    if (thread_cpu_seconds() - t0 > budget_s_) {
-                        out_of_time = true;
-                        work = work_limit;
-                        break;
-                    }
+        queued_.assign(n_, 1);
+        queue_.assign(order_.begin(), order_.end());
+        for (std::size_t head = 0; head < queue_.size() && work < work_limit; ++head) {
+            if (work >= next_clock) {
+                next_clock = work + kClockEvery;
+                if (thread_cpu_seconds() - t0 > budget_s_) {
+                    out_of_time = true;
+                    break;
                 }
-                if (try_moves(p, work)) {
-                    improved = true;
-                    ++moves;
-                }
+            }
+            const std::uint32_t c = queue_[head];
+            queued_[c] = 0;
+            if (try_moves(where_[c], work)) ++moves;
+            if (head > n_ && 2 * head > queue_.size()) {  // keep the queue's memory proportional to n
+                queue_.erase(queue_.begin(), queue_.begin() + static_cast<std::ptrdiff_t>(head) + 1);
+                head = static_cast<std::size_t>(-1);
             }
         }
         std::vector<Chain> out;
@@ -557,9 +560,12 @@ public:
 
 private:
     static constexpr std::size_t kNeighbours = 8;
-    static constexpr std::uint64_t kWorkPerChain = 400;  // candidate evaluations and moved entries
+    static constexpr std::uint64_t kWorkPerChain = 3000;  // candidate evaluations and moved entries
     static constexpr std::uint64_t kClockEvery = 1 << 14;
 
+    /// Euclidean distance without std::hypot's overflow care (coordinates are bounded), which
+    /// dominated the pass's time.
+    static double link(Vec2 a, Vec2 b) { return std::sqrt((a.x - b.x) * (a.x - b.x) + (a.y - b.y) * (a.y - b.y)); }
     [[nodiscard]] std::uint32_t start_id() const { return 2 * n_; }
     /// Whether end id is where its chain is left (its exit) in the current orientation.
     [[nodiscard]] bool is_exit(std::uint32_t id) const { return id == start_id() || (((id & 1U) != 0) != (flip_[id / 2] != 0)); }
@@ -568,6 +574,9 @@ private:
     /// Exit of the chain at position p, the start for p = −1.
     [[nodiscard]] Vec2 exit_at(std::int64_t p) const { return p < 0 ? start_ : exit(order_[static_cast<std::size_t>(p)]); }
     [[nodiscard]] Vec2 entry_at(std::int64_t p) const { return entry(order_[static_cast<std::size_t>(p)]); }
+    [[nodiscard]] std::uint32_t at_or_none(std::int64_t p) const {
+        return p < 0 || p >= static_cast<std::int64_t>(n_) ? kNone : order_[static_cast<std::size_t>(p)];
+    }
     [[nodiscard]] std::int64_t pos(std::uint32_t id) const { return id == start_id() ? std::int64_t{-1} : std::int64_t{where_[id / 2]}; }
 
     void reverse_range(std::int64_t a, std::int64_t b, std::uint64_t& work) {  // positions a…b inclusive
@@ -608,16 +617,17 @@ private:
                     std::int64_t a = std::min(pe, pf), b = std::max(pe, pf);
                     double delta;
                     if (e_exit) {  // links X(a)→S(a+1), X(b)→S(b+1) become X(a)→X(b), S(a+1)→S(b+1); reverse a+1…b
-                        delta = distance(exit_at(a), exit_at(b)) - distance(exit_at(a), entry_at(a + 1));
-                        if (b + 1 < n) delta += distance(entry_at(a + 1), entry_at(b + 1)) - distance(exit_at(b), entry_at(b + 1));
+                        delta = link(exit_at(a), exit_at(b)) - link(exit_at(a), entry_at(a + 1));
+                        if (b + 1 < n) delta += link(entry_at(a + 1), entry_at(b + 1)) - link(exit_at(b), entry_at(b + 1));
                         ++a;
                     } else {  // links X(a−1)→S(a), X(b−1)→S(b) become X(a−1)→X(b−1), S(a)→S(b); reverse a…b−1
-                        delta = distance(exit_at(a - 1), exit_at(b - 1)) + distance(entry_at(a), entry_at(b)) -
-                                distance(exit_at(a - 1), entry_at(a)) - distance(exit_at(b - 1), entry_at(b));
+                        delta = link(exit_at(a - 1), exit_at(b - 1)) + link(entry_at(a), entry_at(b)) -
+                                link(exit_at(a - 1), entry_at(a)) - link(exit_at(b - 1), entry_at(b));
                         --b;
                     }
                     if (delta < -eps_) {
                         reverse_range(a, b, work);
+                        for (const std::int64_t q : {a - 1, a, b, b + 1}) wake(q);
                         return true;
                     }
                     continue;
@@ -627,14 +637,17 @@ private:
                 const std::int64_t succ = after + 1 == pe ? pe + 1 : after + 1;
                 const Vec2 e_at = ends_[e], other = ends_[e ^ 1U];
                 const Vec2 in = f_exit ? e_at : other, out = f_exit ? other : e_at;
-                double removal = distance(exit_at(pe - 1), entry_at(pe));
-                if (pe + 1 < n) removal += distance(exit_at(pe), entry_at(pe + 1)) - distance(exit_at(pe - 1), entry_at(pe + 1));
-                double insertion = distance(exit_at(after), in);
-                if (succ < n) insertion += distance(out, entry_at(succ)) - distance(exit_at(after), entry_at(succ));
+                double removal = link(exit_at(pe - 1), entry_at(pe));
+                if (pe + 1 < n) removal += link(exit_at(pe), entry_at(pe + 1)) - link(exit_at(pe - 1), entry_at(pe + 1));
+                double insertion = link(exit_at(after), in);
+                if (succ < n) insertion += link(out, entry_at(succ)) - link(exit_at(after), entry_at(succ));
                 if (insertion - removal < -eps_) {
                     const std::uint32_t entry_end = f_exit ? e : (e ^ 1U);
                     flip_[c] = static_cast<std::uint8_t>(entry_end & 1U);
+                    const std::array<std::uint32_t, 5> touched{c, at_or_none(pe - 1), at_or_none(pe + 1), at_or_none(after), at_or_none(succ)};
                     if (after != pe - 1) move_after(pe, after, work);
+                    for (const std::uint32_t t : touched)
+                        if (t != kNone) wake(where_[t]);
                     return true;
                 }
             }
@@ -642,9 +655,18 @@ private:
         return false;
     }
 
+    /// Queues the chain at position p again (its links changed); −1 and n are the path's ends.
+    void wake(std::int64_t p) {
+        if (p < 0 || p >= static_cast<std::int64_t>(n_)) return;
+        const std::uint32_t c = order_[static_cast<std::size_t>(p)];
+        if (!queued_[c]) queued_[c] = 1, queue_.push_back(c);
+    }
+
     std::vector<Chain>& chains_;
     Vec2 start_;
     double budget_s_;
+    std::vector<std::uint32_t> queue_;
+    std::vector<std::uint8_t> queued_;
     double eps_ = 0.0;
     std::uint32_t n_ = 0;
     std::vector<Vec2> ends_;
