@@ -164,7 +164,8 @@ Trace select_layers(const Trace& trace, const std::vector<std::string>& wanted, 
                 for (std::size_t k = 0; k < n; ++k) {
                     if (!keep[k]) continue;
                     const LayerInfo l = info(k);
-                    there += (there.empty() ? "" : ", ") + ("'" + display_name(l) + "'");
+                    if (!there.empty()) there += ", ";
+                    there.append("'").append(display_name(l)).append("'");
                     if (l.number && std::to_string(*l.number) != l.name) there += " (number " + std::to_string(*l.number) + ")";
                 }
                 throw InputError(std::string(source) + ": --layer " + w + ": no layer of that name or number; the layers are " +

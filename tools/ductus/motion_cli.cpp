@@ -5,6 +5,7 @@
 
 #include "ductus/planner/drawing_io.hpp"
 #include "ductus/planner/errors.hpp"
+#include "ductus/planner/path_optimise.hpp"
 #include "ductus/planner/path_order.hpp"
 #include "ductus/planner/path_timing.hpp"
 #include "ductus/planner/plan_json.hpp"
@@ -290,7 +291,7 @@ PreparedInput prepare_input(const std::string& path, const motion::MachineProfil
     // Each layer on its own: optimised (exact geometry), timed with its pen's speed, appended to one
     // trajectory whose pen-down runs the sections count.
     motion::ProgramReport::Unoptimised before;
-    PathOrderStats total;
+    PathOptimiseStats total;
     Vec2 at = home, at_before = home;
     std::uint32_t segment_base = 0;
     double t_base = 0.0;
@@ -308,13 +309,27 @@ PreparedInput prepare_input(const std::string& path, const motion::MachineProfil
         at_before = part.strokes.empty() ? at_before : part.strokes.back().points.back().position;
         Trajectory timed;
         if (exact) {
-            PathOrderStats st;
-            if (geometry.paths.optimise && !geometry.no_join) part = order_paths(part, at, gap, &st);
-            else if (!geometry.no_join) part = join_adjoining(part, gap, &st);
-            else st.strokes_in = st.strokes_out = part.strokes.size();
-            total.strokes_in += st.strokes_in;
-            total.strokes_out += st.strokes_out;
+            PathOptimiseStats st;
+            if (geometry.no_join) {
+                st.paths_in = st.paths_out = part.strokes.size();
+            } else if (geometry.paths.optimise || geometry.paths.min_length > 0.0) {
+                PathOptimiseOptions po;
+                po.start = at;
+                po.merge_tolerance = geometry.paths.merge_tolerance / scale;
+                po.min_length = geometry.paths.min_length / scale;
+                po.reorder = po.reloop = po.merge = po.dedupe = geometry.paths.optimise;
+                part = optimise_paths(part, po, &st);
+            } else {
+                PathOrderStats j;
+                part = join_adjoining(part, gap, &j);
+                st.paths_in = j.strokes_in;
+                st.paths_out = j.strokes_out;
+            }
+            total.paths_in += st.paths_in;
+            total.paths_out += st.paths_out;
             total.reversed += st.reversed;
+            total.duplicates += st.duplicates;
+            total.filtered += st.filtered;
             PathTimingOptions t = timing;
             const motion::Pen& pen = pens.pens[section.pen];
             if (pen.speed_mm_s && geometry.speed <= 0.0) t.peak_speed = *pen.speed_mm_s / scale;
@@ -371,14 +386,18 @@ PreparedInput prepare_input(const std::string& path, const motion::MachineProfil
     if (exact) {
         in.options.derivative_window_s = 0.01;
         in.options.layout.reorder = false;  // done above, with reversal, per layer
-        char line[240];
-        if (total.strokes_in > total.strokes_out || total.reversed > 0)
-            std::snprintf(line, sizeof line, "%zu paths drawn as %zu pen-down stroke%s (%zu reversed)%s", total.strokes_in, total.strokes_out,
-                          total.strokes_out == 1 ? "" : "s", total.reversed,
-                          geometry.paths.optimise ? " by joining and ordering per layer (--no-optimise keeps the file's order)" : "");
-        else
-            line[0] = '\0';
-        in.path_order = line;
+        if (total.paths_in > total.paths_out || total.reversed > 0) {
+            std::string what;
+            auto count = [&](std::size_t n, const char* label) {
+                if (n > 0) what += (what.empty() ? "" : ", ") + std::to_string(n) + label;
+            };
+            count(total.reversed, " reversed");
+            count(total.duplicates, total.duplicates == 1 ? " duplicate dropped" : " duplicates dropped");
+            count(total.filtered, " shorter than --min-length dropped");
+            in.path_order = std::to_string(total.paths_in) + " paths drawn as " + std::to_string(total.paths_out) + " pen-down stroke" +
+                            (total.paths_out == 1 ? "" : "s") + (what.empty() ? "" : " (" + what + ")") +
+                            (geometry.paths.optimise ? " by joining and ordering per layer (--no-optimise keeps the file's order)" : "");
+        }
     }
     return in;
 }
