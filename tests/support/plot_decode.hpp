@@ -12,6 +12,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <sstream>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -117,14 +118,16 @@ inline Polylines decode_gcode_z(const std::string& text, double down_below) {
     });
 }
 
-/// The SVG's own geometry in page mm (origin top-left, y down), flattened finely by the reader.
-inline Polylines svg_page_geometry(const std::string& path) {
+/// The SVG's own geometry in page mm (origin top-left, y down), flattened finely by the reader;
+/// with `layer`, only that layer's (index in the file's layers, as the reader numbers them).
+inline Polylines svg_page_geometry(const std::string& path, std::optional<std::uint32_t> layer = std::nullopt) {
     DrawingReadOptions o;
     o.svg_tolerance_mm = 0.002;
     const Trace t = read_drawing_file(path, o);
     const double h = t.page ? t.page->height_mm : 0.0;
     Polylines out;
     for (const auto& s : t.strokes) {
+        if (layer && s.layer != *layer) continue;
         std::vector<Vec2> l;
         for (const auto& p : s.points) l.push_back({p.position.x, h - p.position.y});
         out.push_back(std::move(l));
