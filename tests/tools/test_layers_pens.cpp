@@ -145,7 +145,7 @@ TEST_CASE("a 4-layer drawing compiles for GRBL with M0 between layers, each laye
     CHECK(rep["pen_up_mm"].get<double>() <= rep["unoptimised"]["pen_up_mm"].get<double>() + 1e-6);
 }
 
-TEST_CASE("--layer plots one layer where it lies on the page, with no pen change", "[cli][layers][acceptance]") {
+TEST_CASE("one layer chosen with --layer plots where it lies on the page, with no pen change", "[cli][layers][acceptance]") {
     TempDir dir;
     const std::string out = dir.file("magenta.gcode");
     const auto rep = compile_json(kCmyk + " --machine grbl-servo --layer magenta -o " + out);

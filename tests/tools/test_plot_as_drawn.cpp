@@ -79,12 +79,13 @@ TEST_CASE("an SVG compiled for a GRBL plotter has Y = page height − y", "[cli]
     }
 }
 
+// The F is compiled with --no-optimise: its strokes keep their file direction, which the checks read.
 TEST_CASE("the F lands the right way up on every machine kind", "[cli][page]") {
     TempDir dir;
     const std::string f = dir.file("f.svg");
     std::ofstream(f) << kF;
     SECTION("AxiDraw: page coordinates as in an SVG viewer") {
-        compile_json(f + " --machine axidraw -o " + dir.file("f.ebb"));
+        compile_json(f + " --machine axidraw --no-optimise -o " + dir.file("f.ebb"));
         const Polylines p = decode_ebb(slurp(dir.file("f.ebb")));
         REQUIRE(p.size() == 2);
         CHECK(distance(p[0].front(), {10, 40}) < 0.02);
@@ -93,7 +94,7 @@ TEST_CASE("the F lands the right way up on every machine kind", "[cli][page]") {
         CHECK(distance(p[1].back(), {25, 25}) < 0.02);
     }
     SECTION("GRBL: origin at the page's front-left corner, +Y away from the operator") {
-        compile_json(f + " --machine grbl-servo -o " + dir.file("f.gcode"));
+        compile_json(f + " --machine grbl-servo --no-optimise -o " + dir.file("f.gcode"));
         const Polylines p = decode_gcode_servo(slurp(dir.file("f.gcode")), 1000.0);
         REQUIRE(p.size() == 2);
         CHECK(distance(p[0].front(), {10, 10}) < 0.01);  // the stem's foot is near the front
@@ -101,7 +102,7 @@ TEST_CASE("the F lands the right way up on every machine kind", "[cli][page]") {
         CHECK(distance(p[1].back(), {25, 25}) < 0.01);
     }
     SECTION("polargraph, fitted to its work area: the top bar is higher than the middle bar") {
-        compile_json(f + " --machine marlin-polargraph --fit page -o " + dir.file("f.gcode"));
+        compile_json(f + " --machine marlin-polargraph --fit page --no-optimise -o " + dir.file("f.gcode"));
         const std::string g = slurp(dir.file("f.gcode"));
         // Marlin's polargraph takes Cartesian X/Y, y up the wall; the pen is a Z axis (down at 0, up at 2).
         const Polylines p = decode_gcode_z(g, 1.0);
@@ -117,7 +118,7 @@ TEST_CASE("the F lands the right way up on a SCARA arm, decoded through its own 
     TempDir dir;
     const std::string f = dir.file("f.svg");
     std::ofstream(f) << kF;
-    compile_json(f + " --machine scara --fit page -o " + dir.file("f.csv"));
+    compile_json(f + " --machine scara --fit page --no-optimise -o " + dir.file("f.csv"));
     // Set-points t,q1,q2,pen; the scara preset: shoulder at the origin, links 150 + 150 mm, so
     // x = L1 cos q1 + L2 cos(q1 + q2), y = L1 sin q1 + L2 sin(q1 + q2) (DESIGN §6).
     std::istringstream in(slurp(dir.file("f.csv")));
@@ -197,12 +198,12 @@ TEST_CASE("page options: paper sizes, position and alignment", "[cli][page]") {
     const std::string f = dir.file("f.svg");
     std::ofstream(f) << kF;
     // The F's drawing box is x 10…30, y 10…40 on its page; --position moves its top-left.
-    compile_json(f + " --machine axidraw --position 100,50 -o " + dir.file("p.ebb"));
+    compile_json(f + " --machine axidraw --position 100,50 --no-optimise -o " + dir.file("p.ebb"));
     const Polylines p = decode_ebb(slurp(dir.file("p.ebb")));
     REQUIRE(p.size() == 2);
     CHECK(distance(p[0].back(), {120, 50}) < 0.02);
     // Centred on a letter-size landscape sheet (279.4 × 215.9): the box centre at the sheet's.
-    const auto rep = compile_json(f + " --machine axidraw --page letter --landscape --align centre -o " + dir.file("c.ebb"));
+    const auto rep = compile_json(f + " --machine axidraw --page letter --landscape --align centre --no-optimise -o " + dir.file("c.ebb"));
     const auto& d = rep["page"]["drawing_mm"];
     CHECK(0.5 * (d["min"][0].get<double>() + d["max"][0].get<double>()) == Approx(279.4 / 2).margin(1e-6));
     CHECK(0.5 * (d["min"][1].get<double>() + d["max"][1].get<double>()) == Approx(215.9 / 2).margin(1e-6));
