@@ -389,10 +389,23 @@ std::vector<std::string> split_lines(std::string_view text, const char* seps) {
 
 }  // namespace
 
-DryRunResult dry_run(std::string_view text, ProgramKind kind, const motion::MachineProfile& m,
+DryRunResult dry_run(std::string_view program_text, ProgramKind kind, const motion::MachineProfile& m,
                      const DryRunOptions& options, Trajectory planned) {
     const auto wall0 = std::chrono::steady_clock::now();
     DryRunResult r;
+    // EBB programs carry their pauses as "; pause …" comment lines, which the board must not see:
+    // the host waits there (here: goes on at once).
+    std::string ebb_text;
+    if (kind != ProgramKind::gcode) {
+        for (const std::string& l : split_lines(program_text, "\r\n")) {
+            if (l.front() == ';') {
+                if (l.starts_with("; pause")) ++r.pauses;
+                continue;
+            }
+            ebb_text += l + "\n";
+        }
+    }
+    const std::string_view text = kind == ProgramKind::gcode ? program_text : std::string_view(ebb_text);
     if (planned.empty()) planned = planned_from_program(text, kind, m, options.grid_hz);
     double t0 = 0.0, t_end = 0.0;
     const auto sim0 = std::chrono::steady_clock::now();
@@ -413,7 +426,16 @@ DryRunResult dry_run(std::string_view text, ProgramKind kind, const motion::Mach
                 used += lines[next].size() + 1;
                 ++next;
             }
-            const std::string reply = link.read_line(60.0);
+            // Short reads, so that a hold at an M0 is seen at once and gone on from, as a user at
+            // the machine would (the pause takes no time on the program clock).
+            std::string reply;
+            for (const double silent_since = link.now(); reply.empty() && link.now() - silent_since < 60.0;) {
+                reply = link.read_line(0.001);
+                if (reply.empty() && grbl.state_name() == "Hold:0") {
+                    link.write("~");
+                    ++r.pauses;
+                }
+            }
             if (reply.empty()) throw WorkError("dry run: the simulated GRBL stopped answering at line " + std::to_string(answered + 1));
             if (reply == "ok" || reply.rfind("error:", 0) == 0) {
                 if (reply != "ok") ++r.errors;

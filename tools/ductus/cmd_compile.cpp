@@ -29,6 +29,7 @@ struct CompileCliOptions {
     LayoutFlags layout;
     GeometryFlags geometry;
     bool json = false;
+    std::string colour = "auto";
 };
 
 void run_compile(const CompileCliOptions& o) {
@@ -52,7 +53,8 @@ void run_compile(const CompileCliOptions& o) {
         text = program.text();
     }
     std::string svg;
-    if (!o.svg.empty()) svg = render_svg(program_preview(program, m, report, o.input == "-" ? "program" : o.input));
+    const bool by_pen = o.colour == "pen" || (o.colour == "auto" && report.pens.size() > 1);
+    if (!o.svg.empty()) svg = render_svg(program_preview(program, m, report, o.input == "-" ? "program" : o.input, by_pen));
     write_output(o.output, text);
     if (!o.report.empty()) write_output(o.report, report_json.dump(2) + "\n");
     if (!o.svg.empty()) write_output(o.svg, svg);
@@ -75,6 +77,10 @@ void setup_compile(CLI::App& root) {
     cmd->add_option("--report", opts->report,
                     "Write the report (duration_s, time_scale, input_deviation_mm, input_deviation_p99_mm, page, warnings, …) as JSON");
     cmd->add_option("--svg", opts->svg, "Write an SVG preview of the program");
+    cmd->add_option("--colour-by,--color-by", opts->colour,
+                    "Preview colours: speed (slow blue to fast red), pen (each pen's ink), auto (pen when there are several pens)")
+        ->capture_default_str()
+        ->check(CLI::IsMember({"auto", "speed", "pen"}));
     cmd->add_option("--rate", opts->rate, "Sampling rate of plans before compiling, Hz")->capture_default_str()->check(CLI::Range(10.0, 20000.0));
     add_layout_flags(cmd, opts->layout);
     add_geometry_flags(cmd, opts->geometry);

@@ -218,6 +218,13 @@ void run_plot(const PlotOptions& o) {
             journal_path = choose_journal(o, program);
         }
     }
+    if (program.protocol == "setpoints" && !program.pauses.empty() && o.pen_change != "skip") {
+        // The arm executes set-points on its own clock from one stream: it cannot wait mid-stream.
+        throw InputError("plot: this arm program has " + std::to_string(program.pauses.size()) +
+                         " pause(s) (the first: " + program.pauses.front().message +
+                         "), but a set-point arm cannot stop mid-stream for a pen change; plot one layer at a time with --layer, "
+                         "or --pen-change skip to draw every layer with the pen in the arm");
+    }
     if (journal && program.protocol == "setpoints" && !journal->state.done) {
         // The framed protocol acknowledges receipt, not execution: after a disconnect the arm may have
         // dropped set-points it had acknowledged, so a resume could not promise each exactly once.

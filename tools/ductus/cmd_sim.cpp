@@ -130,6 +130,7 @@ nlohmann::json report_json(const sim::DryRunResult& r, const std::string& machin
             {"lines", r.lines},
             {"errors", r.errors},
             {"alarms", r.alarms},
+            {"pauses", r.pauses},
             {"bytes_lost", r.bytes_lost},
             {"planner_full_fraction", r.planner_full_fraction},
             {"virtual_s", virtual_s},

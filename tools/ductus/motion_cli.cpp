@@ -441,7 +441,7 @@ CompiledInput compile_input(const std::string& path, const motion::MachineProfil
 }
 
 Preview program_preview(const motion::Program& program, const motion::MachineProfile& m, const motion::ProgramReport& r,
-                        const std::string& title) {
+                        const std::string& title, bool by_pen) {
     using motion::CommandKind;
     Preview pv;
     pv.title = title;
@@ -454,8 +454,29 @@ Preview program_preview(const motion::Program& program, const motion::MachinePro
     Vec2 at = m.home;
     std::uint32_t segment = 0;
     bool in_draw = false;
-    for (const motion::Command& c : program.commands) {
+    // By pen: one layer per pen in its own colour; the pen changes at each pause.
+    std::vector<PathLayer> pen_layers;
+    for (std::size_t k = 0; k < r.pens.size(); ++k) {
+        std::string colour = r.pens[k].colour.empty() ? "#000000" : r.pens[k].colour;
+        if (colour == "#ffffff") colour = "#dddddd";  // white ink on a white preview
+        pen_layers.push_back({"pen " + std::to_string(k + 1) + ": " + r.pens[k].name, colour, {}, 1.6, false, 1.0});
+    }
+    if (pen_layers.empty()) pen_layers.push_back({"pen 1", "#000000", {}, 1.6, false, 1.0});
+    std::size_t pen = r.layers.empty() ? 0 : std::min(r.layers.front().pen, pen_layers.size() - 1);
+    std::size_t next_pause = 0;
+    PointLayer pauses{"pauses (pen changes)", "#ff7f0e", {}, 5.0, true};
+    for (std::size_t i = 0; i < program.commands.size(); ++i) {
+        const motion::Command& c = program.commands[i];
+        for (; next_pause < program.pauses.size() && program.pauses[next_pause].command <= i; ++next_pause) {
+            pen = std::min(program.pauses[next_pause].pen, pen_layers.size() - 1);
+            pauses.points.push_back(at);
+        }
         const bool moves = c.end != at;
+        if (by_pen && c.kind == CommandKind::draw && moves) {
+            auto& lines = pen_layers[pen].polylines;
+            if (!in_draw || lines.empty()) lines.push_back({at});
+            lines.back().push_back(c.end);
+        }
         if (c.kind == CommandKind::draw && moves) {
             const double v = c.duration_s > 0.0 ? distance(at, c.end) / c.duration_s : 0.0;
             if (!in_draw) {
@@ -475,13 +496,25 @@ Preview program_preview(const motion::Program& program, const motion::MachinePro
         at = c.end;
     }
     pv.paths.push_back(std::move(travel));
-    pv.speed_coloured = std::move(drawn);
+    if (by_pen) {
+        for (PathLayer& l : pen_layers)
+            if (!l.polylines.empty()) pv.paths.push_back(std::move(l));
+    } else {
+        pv.speed_coloured = std::move(drawn);
+    }
+    if (!pauses.points.empty()) pv.points.push_back(std::move(pauses));
     pv.speed_plots.push_back(std::move(speed));
     char line[240];
     std::snprintf(line, sizeof line, "%s on %s: %.2f s, k* = %.3f (%s), chord error %.4f mm, pen down %.0f mm, pen up %.0f mm",
                   r.format.c_str(), m.name.c_str(), r.duration_s, r.time_scale, r.binding_limit.c_str(), r.chord_error_mm,
                   r.pen_down_mm, r.pen_up_mm);
     pv.notes.emplace_back(line);
+    if (r.pens.size() > 1 || r.pauses > 0) {
+        std::string pens = std::to_string(r.layers.size()) + " layer(s), " + std::to_string(r.pens.size()) + " pen(s), " +
+                           std::to_string(r.pen_changes) + " pen change(s)";
+        for (const auto& l : r.layers) pens += "; " + l.name + " → pen " + std::to_string(l.pen + 1);
+        pv.notes.push_back(pens);
+    }
     if (r.input_deviation_mm) {
         std::snprintf(line, sizeof line, "geometry %s: within %.3f mm of the input (p99 %.3f mm); paper %s %.1f × %.1f mm%s",
                       r.geometry.c_str(), *r.input_deviation_mm, r.input_deviation_p99_mm.value_or(0.0),

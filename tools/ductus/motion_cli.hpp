@@ -91,8 +91,9 @@ CompiledInput compile_input(const std::string& path, const motion::MachineProfil
                             const LayoutFlags& layout, const GeometryFlags& geometry, double rate_hz, bool quiet = false);
 
 /// The executed picture of a program as the user sees the page from the front: pen-down paths
-/// coloured by commanded speed, pen-up travel dashed, the work area, and the commanded speed over time.
+/// coloured by commanded speed (or drawn in each pen's colour, `by_pen`), pen-up travel dashed,
+/// the pauses where the user changes pens, the work area, and the commanded speed over time.
 Preview program_preview(const motion::Program& program, const motion::MachineProfile& m, const motion::ProgramReport& r,
-                        const std::string& title);
+                        const std::string& title, bool by_pen = false);
 
 }  // namespace ductus::cli

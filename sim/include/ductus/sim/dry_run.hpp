@@ -36,6 +36,7 @@ struct DryRunResult {
     std::size_t lines = 0;            ///< commands executed (answered)
     std::size_t errors = 0;           ///< error:N / !Err answers
     std::size_t alarms = 0;
+    std::size_t pauses = 0;           ///< program pauses (G-code M0, EBB "; pause" lines), gone on from at once
     std::uint64_t bytes_lost = 0;
     double planner_full_fraction = 0.0;  ///< GRBL: share of the executed time with ≥ 12 of 15 blocks queued
     double real_s = 0.0;              ///< wall-clock time of the whole dry run (plan, simulation, comparison)
