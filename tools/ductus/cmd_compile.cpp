@@ -59,6 +59,7 @@ void run_compile(const CompileCliOptions& o) {
     if (!o.report.empty()) write_output(o.report, report_json.dump(2) + "\n");
     if (!o.svg.empty()) write_output(o.svg, svg);
     if (o.json && o.output != "-") std::cout << report_json.dump() << "\n";
+    if (!o.json) std::cerr << "ductus: " << summary_line(report) << "\n";
 }
 
 void setup_compile(CLI::App& root) {

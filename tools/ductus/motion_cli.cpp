@@ -440,6 +440,24 @@ CompiledInput compile_input(const std::string& path, const motion::MachineProfil
     return out;
 }
 
+std::string summary_line(const motion::ProgramReport& r) {
+    char line[320];
+    std::snprintf(line, sizeof line, "%s for %s: %.0f s (%.0f s drawing), %zu pen-down%s, pen-up travel %.0f mm", r.format.c_str(),
+                  r.machine.c_str(), r.duration_s, r.drawing_s, r.gestures, r.gestures == 1 ? "" : "s", r.pen_up_mm);
+    std::string s = line;
+    if (r.unoptimised && (r.unoptimised->pen_downs != r.gestures || r.unoptimised->pen_up_mm > r.pen_up_mm + 0.5)) {
+        std::snprintf(line, sizeof line, " (in file order: %zu, %.0f mm)", r.unoptimised->pen_downs, r.unoptimised->pen_up_mm);
+        s += line;
+    }
+    if (r.layers.size() > 1 || r.pauses > 0) {
+        std::snprintf(line, sizeof line, "; %zu layer%s, %zu pen%s, %zu pen change%s", r.layers.size(), r.layers.size() == 1 ? "" : "s",
+                      r.pens.size(), r.pens.size() == 1 ? "" : "s", r.pen_changes, r.pen_changes == 1 ? "" : "s");
+        s += line;
+        if (r.pauses > r.pen_changes) s += ", " + std::to_string(r.pauses - r.pen_changes) + " other pause(s)";
+    }
+    return s;
+}
+
 Preview program_preview(const motion::Program& program, const motion::MachineProfile& m, const motion::ProgramReport& r,
                         const std::string& title, bool by_pen) {
     using motion::CommandKind;

@@ -90,6 +90,10 @@ struct CompiledInput {
 CompiledInput compile_input(const std::string& path, const motion::MachineProfile& m, motion::OutputFormat format,
                             const LayoutFlags& layout, const GeometryFlags& geometry, double rate_hz, bool quiet = false);
 
+/// One line for the terminal: duration, pen-downs and pen-up travel (and before optimisation),
+/// layers, pens and pen changes.
+std::string summary_line(const motion::ProgramReport& r);
+
 /// The executed picture of a program as the user sees the page from the front: pen-down paths
 /// coloured by commanded speed (or drawn in each pen's colour, `by_pen`), pen-up travel dashed,
 /// the pauses where the user changes pens, the work area, and the commanded speed over time.
