@@ -187,6 +187,12 @@ std::size_t pen_down_runs(const Trajectory& t) {
     return n;
 }
 
+TimeScaleMode parse_time_scale(std::string_view s) {
+    if (s == "per-gesture" || s == "gesture") return TimeScaleMode::per_gesture;
+    if (s == "global") return TimeScaleMode::global;
+    throw InputError("--time-scale must be per-gesture or global, got '" + std::string(s) + "'");
+}
+
 Fit parse_fit(std::string_view s) {
     if (s == "none" || s == "as-drawn") return Fit::none;
     if (s == "page") return Fit::page;

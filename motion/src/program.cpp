@@ -107,6 +107,8 @@ nlohmann::json report_to_json(const ProgramReport& r) {
             {"duration_s", r.duration_s},
             {"drawing_s", r.drawing_s},
             {"time_scale", r.time_scale},
+            {"time_scale_mode", r.time_scale_mode},
+            {"gesture_time_scale", {{"min", r.gesture_time_scale[0]}, {"median", r.gesture_time_scale[1]}, {"max", r.gesture_time_scale[2]}}},
             {"binding_limit", r.binding_limit},
             {"chord_error_mm", r.chord_error_mm},
             {"chord_tolerance_mm", r.chord_tolerance_mm},

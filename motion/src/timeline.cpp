@@ -205,11 +205,35 @@ Timeline build_timeline(const Trajectory& input, const MachineProfile& m, const 
 
     std::vector<std::span<const Sample>> runs;
     for (const PlacedGesture& g : tl.gestures) runs.emplace_back(g.samples);
-    tl.scaling = compute_time_scaling(m, runs, o.derivative_window_s);
+    if (o.time_scale == TimeScaleMode::global) {
+        tl.scaling = compute_time_scaling(m, runs, o.derivative_window_s);
+        tl.gesture_k.assign(tl.gestures.size(), tl.scaling.k);
+    } else {
+        // Each gesture on its own clock: k_i from its own peaks. The report keeps the largest k and
+        // the peaks over all gestures after their own scaling.
+        tl.gesture_k.reserve(tl.gestures.size());
+        for (std::size_t g = 0; g < runs.size(); ++g) {
+            const TimeScaling s = compute_time_scaling(m, std::span(&runs[g], 1), o.derivative_window_s);
+            tl.gesture_k.push_back(s.k);
+            if (g == 0 || s.k > tl.scaling.k) {
+                tl.scaling.k = s.k;
+                tl.scaling.binding_limit = s.binding_limit;
+            }
+            for (std::size_t a = 0; a < 2; ++a) {
+                auto& raw = tl.scaling.raw[a];
+                auto& scaled = tl.scaling.scaled[a];
+                raw = {std::max(raw.velocity, s.raw[a].velocity), std::max(raw.acceleration, s.raw[a].acceleration),
+                       std::max(raw.jerk, s.raw[a].jerk)};
+                scaled = {std::max(scaled.velocity, s.scaled[a].velocity), std::max(scaled.acceleration, s.scaled[a].acceleration),
+                          std::max(scaled.jerk, s.scaled[a].jerk)};
+            }
+        }
+    }
     tl.bbox_min = tl.bbox_max = m.home;
     bool first = true;
-    for (PlacedGesture& g : tl.gestures) {
-        apply_time_scale(g.samples, tl.scaling.k);
+    for (std::size_t gi = 0; gi < tl.gestures.size(); ++gi) {
+        PlacedGesture& g = tl.gestures[gi];
+        apply_time_scale(g.samples, tl.gesture_k[gi]);
         tl.pen_down_mm += polyline_length(g.samples);
         for (const Sample& s : g.samples) {
             if (first) tl.bbox_min = tl.bbox_max = s.position;
@@ -335,6 +359,12 @@ Program compile(const Trajectory& input, const MachineProfile& m, OutputFormat f
     r.machine = m.name;
     r.time_scale = tl.scaling.k;
     r.binding_limit = tl.scaling.binding_limit;
+    r.time_scale_mode = o.time_scale == TimeScaleMode::global ? "global" : "per-gesture";
+    if (!tl.gesture_k.empty()) {
+        std::vector<double> k = tl.gesture_k;
+        std::sort(k.begin(), k.end());
+        r.gesture_time_scale = {k.front(), k[k.size() / 2], k.back()};
+    }
     r.pen_down_mm = tl.pen_down_mm;
     r.pen_up_mm = tl.pen_up_mm;
     r.gestures = tl.gestures.size();

@@ -44,7 +44,8 @@ struct Timeline {
     std::vector<Section> sections;        ///< at least one (a default section without pauses)
     std::vector<std::size_t> gesture_section;  ///< per gesture
     std::vector<Pen> pens;
-    TimeScaling scaling;
+    TimeScaling scaling;                  ///< the largest k (per gesture) or the one k* (global), with peaks over all
+    std::vector<double> gesture_k;        ///< per gesture: its time scale
     Placement placement;
     std::size_t clipped = 0;
     Vec2 bbox_min, bbox_max;

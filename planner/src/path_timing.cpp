@@ -32,6 +32,87 @@ Vec2 unit(Vec2 v) {
     return n > 0.0 ? v / n : Vec2{};
 }
 
+/// The bells of one stroke: bell k moves the pen L_k along the path from arc A_k, from T_k for D_k.
+/// Neighbours may overlap, by at most half the shorter one, so at most two are active at a time.
+class BellChain {
+public:
+    explicit BellChain(const SpeedBell& bell) : bell_(bell) {}
+    void add(double start_arc, double length, double duration) {
+        a_.push_back(start_arc);
+        l_.push_back(length);
+        d_.push_back(duration);
+        t_.push_back(t_.empty() ? 0.0 : t_.back() + d_[d_.size() - 2]);
+    }
+    void set_overlap(std::size_t k, double overlap) {
+        t_[k] = t_[k - 1] + d_[k - 1] - overlap;
+    }
+    [[nodiscard]] double end() const { return t_.back() + d_.back(); }
+
+    /// Arc length reached at time t (and the speed then).
+    double arc_at(double t, double* speed = nullptr) const {
+        std::size_t k = static_cast<std::size_t>(std::upper_bound(t_.begin(), t_.end(), t) - t_.begin());
+        k = k == 0 ? 0 : k - 1;
+        double s = a_[k] + l_[k] * bell_.progress((t - t_[k]) / d_[k]);
+        double v = l_[k] / d_[k] * bell_.speed((t - t_[k]) / d_[k]);
+        if (k > 0 && t < t_[k - 1] + d_[k - 1]) {  // the previous bell still running
+            const double u = (t - t_[k - 1]) / d_[k - 1];
+            s -= l_[k - 1] * (1.0 - bell_.progress(u));
+            v += l_[k - 1] / d_[k - 1] * bell_.speed(u);
+        }
+        if (speed) *speed = v;
+        return s;
+    }
+
+    /// The time the pen reaches arc length `s` (not before `after`), by bisection: arc_at is monotone.
+    [[nodiscard]] double time_of(double s, double after) const {
+        double lo = after, hi = end();
+        for (int it = 0; it < 60 && hi - lo > 1e-12; ++it) {
+            const double mid = 0.5 * (lo + hi);
+            (arc_at(mid) < s ? lo : hi) = mid;
+        }
+        return hi;
+    }
+
+    /// The largest overlap of bells k − 1 and k (no more than half the shorter) with which the
+    /// pen crosses the vertex between them at most at `junction_speed` and never exceeds `peak`.
+    [[nodiscard]] double overlap_for(std::size_t k, double junction_speed, double peak) const {
+        if (!(junction_speed > 0.0)) return 0.0;
+        const double most = 0.5 * std::min(d_[k - 1], d_[k]);
+        auto ok = [&](double overlap) {
+            BellChain c = pair(k, overlap);
+            const double from = c.t_[1], to = c.t_[0] + c.d_[0];
+            constexpr int kChecks = 24;
+            for (int i = 0; i <= kChecks; ++i) {
+                double v = 0.0;
+                c.arc_at(from + (to - from) * i / kChecks, &v);
+                if (v > peak) return false;
+            }
+            double v = 0.0;
+            c.arc_at(c.time_of(c.a_[1], from), &v);
+            return v <= junction_speed;
+        };
+        if (ok(most)) return most;
+        double lo = 0.0, hi = most;
+        for (int it = 0; it < 14; ++it) {
+            const double mid = 0.5 * (lo + hi);
+            (ok(mid) ? lo : hi) = mid;
+        }
+        return lo;
+    }
+
+private:
+    /// Bells k − 1 and k alone, overlapping by `overlap`.
+    [[nodiscard]] BellChain pair(std::size_t k, double overlap) const {
+        BellChain c(bell_);
+        c.add(a_[k - 1], l_[k - 1], d_[k - 1]);
+        c.add(a_[k], l_[k], d_[k]);
+        c.set_overlap(1, overlap);
+        return c;
+    }
+    const SpeedBell& bell_;
+    std::vector<double> a_, l_, d_, t_;
+};
+
 }  // namespace
 
 SpeedBell::SpeedBell(double asymmetry) {
@@ -130,68 +211,107 @@ Trajectory time_path(const Trace& trace, const PathTimingOptions& o, PathTimingS
             if (v < o.corner_speed_ratio * o.peak_speed) keys.push_back(i);
         }
         keys.push_back(pts.size() - 1);
-        st.corners += keys.size() - 2;
-        for (std::size_t k = 0; k + 1 < keys.size(); ++k) {
-            const std::size_t i0 = keys[k], i1 = keys[k + 1];
+        // The bell's duration D over [i0, i1]: speed ∝ 1/D, acceleration ∝ 1/D², jerk ∝ 1/D³; and
+        // slow enough that it passes each vertex within that vertex's junction speed.
+        auto limits_duration = [&](std::size_t i0, std::size_t i1) {
             const double len = arc[i1] - arc[i0];
-            // The bell's duration D: speed ∝ 1/D, acceleration ∝ 1/D², jerk ∝ 1/D³.
             double dur = std::max({o.min_bell_s, len * bell.peak_speed() / o.peak_speed,
                                    std::sqrt(len * bell.peak_acceleration() / o.acceleration)});
             if (o.jerk > 0.0) dur = std::max(dur, std::cbrt(len * bell.peak_jerk() / o.jerk));
-            for (std::size_t i = i0 + 1; i < i1; ++i)
-                if (std::isfinite(vertex_speed[i]))
-                    dur = std::max(dur, len * bell.speed(bell.time_at((arc[i] - arc[i0]) / len)) / vertex_speed[i]);
-            ++st.bells;
-            st.drawing_s += dur;
-            if (st.drawing_s * o.rate_hz > kMaxSamples)
-                throw InputError("path timing: the drawing would last " + std::to_string(st.drawing_s) + " s pen down at " +
-                                 std::to_string(o.rate_hz) + " Hz, more than " + std::to_string(kMaxSamples) +
-                                 " samples (a peak speed far too low for its size?)");
-            // Sample times: the rate grid, every vertex at its own time, and the end.
-            times.clear();
-            const auto n = static_cast<std::size_t>(std::floor(dur * o.rate_hz));
-            for (std::size_t j = 0; j <= n; ++j) times.push_back(static_cast<double>(j) / o.rate_hz);
-            std::vector<std::pair<double, std::size_t>> vertex_times;
-            for (std::size_t i = i0 + 1; i < i1; ++i) vertex_times.emplace_back(dur * bell.time_at((arc[i] - arc[i0]) / len), i);
-            std::size_t vt = 0;
-            std::size_t seg = i0;  // the path segment [seg, seg + 1] holding the current arc length
-            auto emit = [&](double tau, const Vec2* exact) {
-                const double u = tau / dur;
-                const double s = arc[i0] + len * bell.progress(u);
-                while (seg + 1 < i1 && arc[seg + 1] <= s) ++seg;
-                Vec2 p;
-                if (exact) {
-                    p = *exact;
-                } else {
-                    const double span = arc[seg + 1] - arc[seg];
-                    const double f = span > 0.0 ? std::clamp((s - arc[seg]) / span, 0.0, 1.0) : 0.0;
-                    p = pts[seg] + f * (pts[seg + 1] - pts[seg]);
+            return dur;
+        };
+        // A long piece with one tight vertex inside would crawl all the way at the speed that vertex
+        // allows: split it there (the pen rests at that vertex, with a full bell on each side) when
+        // that is quicker, and so on down. Each piece is then one bell, as before.
+        std::vector<std::pair<std::size_t, double>> pieces;  // (end vertex, duration), from the start vertex
+        {
+            std::vector<std::size_t> work(keys.rbegin(), keys.rend() - 1);  // piece ends, last first
+            std::size_t from = 0;
+            while (!work.empty()) {
+                const std::size_t to = work.back();
+                const double len = arc[to] - arc[from];
+                const double base = limits_duration(from, to);
+                double need = base;
+                std::size_t binding = to;
+                for (std::size_t i = from + 1; i < to; ++i) {
+                    if (!std::isfinite(vertex_speed[i])) continue;
+                    const double d = len * bell.speed(bell.time_at((arc[i] - arc[from]) / len)) / vertex_speed[i];
+                    if (d > need) {
+                        need = d;
+                        binding = i;
+                    }
                 }
-                const Vec2 v = (len / dur) * bell.speed(u) * unit(pts[seg + 1] - pts[seg]);
-                if (!out.samples.empty() && out.samples.back().segment == segment && clock + tau <= out.samples.back().t) return;
-                out.samples.push_back({clock + tau, p, true, v, segment});
-            };
-            for (std::size_t j = 0; j < times.size(); ++j) {
-                const double tau = times[j];
-                while (vt < vertex_times.size() && vertex_times[vt].first <= tau) {
-                    emit(vertex_times[vt].first, &pts[vertex_times[vt].second]);  // a grid time equal to it is skipped
-                    ++vt;
-                }
-                if (j == 0) {
-                    if (k == 0) emit(0.0, &pts[i0]);  // later pieces start where the last one rested
+                // Split only where both halves are quicker together (each at its own limits, at least).
+                if (binding != to && limits_duration(from, binding) + limits_duration(binding, to) < need) {
+                    work.push_back(binding);
                     continue;
                 }
-                emit(tau, nullptr);
+                pieces.emplace_back(to, need);
+                from = to;
+                work.pop_back();
             }
-            while (vt < vertex_times.size()) {
-                emit(vertex_times[vt].first, &pts[vertex_times[vt].second]);
-                ++vt;
-            }
-            // The end of the piece exactly at its key point.
-            if (out.samples.back().t < clock + dur) out.samples.push_back({clock + dur, pts[i1], true, {}, segment});
-            else out.samples.back().position = pts[i1];
-            clock += dur;
         }
+        // The pieces' bells overlap where the vertex between them allows (their speeds add, as ΣΛ
+        // strokes do): the pen flows through a mild corner at up to its junction speed instead of
+        // resting there; at a sharp corner the overlap shrinks to nothing and the pen rests.
+        BellChain chain(bell);
+        for (std::size_t k = 0; k < pieces.size(); ++k) {
+            const std::size_t i0 = k == 0 ? 0 : pieces[k - 1].first;
+            chain.add(arc[i0], arc[pieces[k].first] - arc[i0], pieces[k].second);
+            if (k > 0) {
+                const double overlap = chain.overlap_for(k, vertex_speed[i0], o.peak_speed);
+                if (overlap <= 0.0) ++st.corners;
+                chain.set_overlap(k, overlap);
+            }
+        }
+        st.bells += pieces.size();
+        const double dur = chain.end();
+        st.drawing_s += dur;
+        if (st.drawing_s * o.rate_hz > kMaxSamples)
+            throw InputError("path timing: the drawing would last " + std::to_string(st.drawing_s) + " s pen down at " +
+                             std::to_string(o.rate_hz) + " Hz, more than " + std::to_string(kMaxSamples) +
+                             " samples (a peak speed far too low for its size?)");
+        // Sample times: the rate grid and every vertex at its own time.
+        times.clear();
+        const auto n = static_cast<std::size_t>(std::floor(dur * o.rate_hz));
+        for (std::size_t j = 0; j <= n; ++j) times.push_back(static_cast<double>(j) / o.rate_hz);
+        std::vector<double> vertex_time(pts.size(), 0.0);
+        vertex_time.back() = dur;
+        for (std::size_t i = 1; i + 1 < pts.size(); ++i) vertex_time[i] = chain.time_of(arc[i], vertex_time[i - 1]);
+        std::size_t seg = 0;  // the path segment [seg, seg + 1] holding the current arc length
+        auto emit = [&](double tau, const Vec2* exact) {
+            double speed = 0.0;
+            const double sa = chain.arc_at(tau, &speed);
+            while (seg + 2 < pts.size() && arc[seg + 1] <= sa) ++seg;
+            Vec2 p;
+            if (exact) {
+                p = *exact;
+            } else {
+                const double span = arc[seg + 1] - arc[seg];
+                const double f = span > 0.0 ? std::clamp((sa - arc[seg]) / span, 0.0, 1.0) : 0.0;
+                p = pts[seg] + f * (pts[seg + 1] - pts[seg]);
+            }
+            const Vec2 v = speed * unit(pts[seg + 1] - pts[seg]);
+            if (!out.samples.empty() && out.samples.back().segment == segment && clock + tau <= out.samples.back().t) return;
+            out.samples.push_back({clock + tau, p, true, v, segment});
+        };
+        emit(0.0, &pts[0]);
+        std::size_t vi = 1;
+        for (std::size_t j = 1; j < times.size(); ++j) {
+            while (vi + 1 < pts.size() && vertex_time[vi] <= times[j]) {
+                emit(vertex_time[vi], &pts[vi]);  // a grid time equal to it is skipped
+                ++vi;
+            }
+            emit(times[j], nullptr);
+        }
+        while (vi + 1 < pts.size()) {
+            emit(vertex_time[vi], &pts[vi]);
+            ++vi;
+        }
+        // The end of the stroke exactly at its last point.
+        if (out.samples.back().t < clock + dur) out.samples.push_back({clock + dur, pts.back(), true, {}, segment});
+        else out.samples.back().position = pts.back();
+        clock += dur;
     }
     if (stats) *stats = st;
     return out;

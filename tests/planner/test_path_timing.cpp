@@ -84,7 +84,7 @@ TEST_CASE("time_path keeps every vertex and stays on the path", "[path_timing]")
     }
 }
 
-TEST_CASE("corners come to rest, gentle turns flow", "[path_timing]") {
+TEST_CASE("corners are passed no faster than the junction model allows, gentle turns flow", "[path_timing]") {
     // A square (four right-angle corners) and a 64-gon circle of radius 30 (5.6° turns).
     std::vector<Vec2> square{{0, 0}, {40, 0}, {40, 40}, {0, 40}, {0, 0}};
     std::vector<Vec2> circle;
@@ -94,14 +94,28 @@ TEST_CASE("corners come to rest, gentle turns flow", "[path_timing]") {
     o.acceleration = 750.0;
     PathTimingStats st;
     const Trajectory t = time_path(polyline_trace({square, circle}), o, &st);
-    CHECK(st.corners == 3);  // the square's interior corners; the circle has none
-    CHECK(st.bells == 5);
+    CHECK(st.bells >= 5);   // one per side of the square; the circle's bells where its vertices would slow one long bell
+    CHECK(st.corners == 0); // the bells overlap through the square's corners: the pen never rests
+    // GRBL's junction speed for a right angle: v² = a·δ·sin(45°)/(1 − sin(45°)).
+    const double s45 = std::sqrt(0.5);
+    const double v_corner = std::sqrt(o.acceleration * o.junction_deviation * s45 / (1.0 - s45));
+    int corners_seen = 0;
     for (const Sample& s : t.samples) {
-        if (s.segment == 0)
-            for (const Vec2 c : square)
-                if (s.position == c) CHECK(norm(s.velocity) < 1e-6);
+        if (s.segment != 0) continue;
+        for (std::size_t c = 1; c + 1 < square.size(); ++c)
+            if (s.position == square[c]) {
+                ++corners_seen;
+                CHECK(norm(s.velocity) <= v_corner * 1.001);
+                CHECK(norm(s.velocity) > 0.5 * v_corner);  // and not needlessly slower
+            }
     }
-    // The circle runs in one bell: its speed at the half-way vertex is high.
+    CHECK(corners_seen == 3);
+    // A corner with no speed to spare (a reversal) is a rest.
+    const Trajectory back = time_path(polyline_trace({{{0, 0}, {10, 0}, {0, 0}}}), o, &st);
+    CHECK(st.corners == 1);
+    for (const Sample& s : back.samples)
+        if (s.position == Vec2{10, 0}) CHECK(norm(s.velocity) < 1e-6);
+    // The circle flows: its speed at the half-way vertex is high.
     double mid_speed = 0.0;
     for (const Sample& s : t.samples)
         if (s.segment == 1 && distance(s.position, circle[32]) < 1e-9) mid_speed = norm(s.velocity);

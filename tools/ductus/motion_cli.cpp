@@ -115,6 +115,7 @@ motion::CompileOptions LayoutFlags::options(const std::optional<PageSize>& docum
     if (l.align && l.position) throw InputError("--align and --position exclude each other");
     l.auto_rotate = !no_rotate;
     o.clip = clip;
+    o.time_scale = motion::parse_time_scale(time_scale);
     return o;
 }
 
@@ -141,6 +142,11 @@ void add_layout_flags(CLI::App* cmd, LayoutFlags& f) {
                   "Reorder to shorten pen-up travel, nearest first: exact geometry may reverse paths (their timing is given "
                   "afterwards) and joins those that then meet; ΣΛ gestures keep their direction");
     cmd->add_flag("--clip", f.clip, "Drop what lies outside the work area instead of refusing the drawing");
+    cmd->add_option("--time-scale", f.time_scale,
+                    "per-gesture: each gesture slowed only as far as its own limits need (its speed profile keeps its shape); "
+                    "global: one time scale for the whole drawing (one clock, as for an animation)")
+        ->capture_default_str()
+        ->check(CLI::IsMember({"per-gesture", "global"}));
 }
 
 void add_geometry_flags(CLI::App* cmd, GeometryFlags& f) {

@@ -32,6 +32,7 @@ struct LayoutFlags {
     std::string align;
     std::string position;      ///< "X,Y" mm on the paper
     bool no_rotate = false;
+    std::string time_scale = "per-gesture";
     /// The compile options for an input with (or without) a physical page of its own.
     [[nodiscard]] motion::CompileOptions options(const std::optional<PageSize>& document = std::nullopt) const;
 };

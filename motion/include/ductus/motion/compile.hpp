@@ -25,12 +25,19 @@ struct LayoutOptions : PageOptions {
 
 enum class OutputFormat { gcode, ebb, setpoints };
 
+/// How the time scale is chosen (time_scaling.hpp): each gesture its own k_i (its velocity profile
+/// keeps its shape; one fast flourish does not slow the rest), or one k* for the whole drawing (one
+/// clock, e.g. for animation or comparison).
+enum class TimeScaleMode { per_gesture, global };
+TimeScaleMode parse_time_scale(std::string_view s);  ///< per-gesture | global; InputError otherwise
+
 struct CompileOptions {
     LayoutOptions layout;
     bool clip = false;  ///< drop samples outside the envelope instead of refusing the drawing
     /// > 0: actuator derivatives for the time scale over this window (compute_time_scaling), for
     /// exact-geometry paths whose vertices are corners in no time.
     double derivative_window_s = 0.0;
+    TimeScaleMode time_scale = TimeScaleMode::per_gesture;
     /// Layers and pens (pens.hpp), in drawing order; empty: one section, no pauses. Gestures are
     /// reordered (LayoutOptions::reorder) only within a section.
     std::vector<Section> sections;

@@ -76,8 +76,10 @@ struct ProgramReport {
     std::string format;           ///< gcode | ebb | setpoints
     double duration_s = 0.0;      ///< = Program::duration()
     double drawing_s = 0.0;       ///< pen-down time
-    double time_scale = 1.0;      ///< k* (≥ 1)
-    std::string binding_limit;    ///< "none" or e.g. "acceleration of y"
+    double time_scale = 1.0;      ///< k* (≥ 1): the largest gesture's k with per-gesture scaling
+    std::string binding_limit;    ///< "none" or e.g. "acceleration of y" (of that gesture)
+    std::string time_scale_mode = "per-gesture";  ///< or "global"
+    std::array<double, 3> gesture_time_scale{1.0, 1.0, 1.0};  ///< min, median, max of the gestures' k
     double chord_error_mm = 0.0;  ///< largest distance of the trajectory samples from the emitted path
     double chord_tolerance_mm = 0.0;
     double pen_down_mm = 0.0;

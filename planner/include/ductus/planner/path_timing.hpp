@@ -1,9 +1,12 @@
 #pragma once
 // Exact geometry, ΣΛ timing: a drawing without timing of its own (SVG, Hershey text, CSV without
 // times) keeps its path point for point, and only the speed along it is made human. The path is
-// cut at its corners (vertices where a firmware's junction model would nearly stop the pen); the
-// pen comes to rest at each corner and moves between corners with one lognormal speed bell (the
-// ΣΛ stroke profile, DESIGN §3, with the paper's Ac = 0.1), so corners stay sharp and curves flow.
+// cut at its corners (vertices where a firmware's junction model would nearly stop the pen, and
+// vertices that would hold a whole long piece to their speed) and moves between corners with one
+// lognormal speed bell each (the ΣΛ stroke profile, DESIGN §3, with the paper's Ac = 0.1). As ΣΛ
+// strokes do, neighbouring bells overlap and their speeds add, as far as the corner between them
+// allows: the pen crosses it at no more than its junction speed (at rest where that is nothing),
+// so corners stay sharp and curves flow.
 #include <cstddef>
 #include <vector>
 
@@ -28,7 +31,7 @@ struct PathTimingOptions {
 struct PathTimingStats {
     std::size_t strokes = 0;
     std::size_t bells = 0;    ///< corner-to-corner pieces
-    std::size_t corners = 0;  ///< interior vertices where the pen comes to rest
+    std::size_t corners = 0;  ///< interior vertices where the pen comes to rest (the bells cannot overlap)
     double drawing_s = 0.0;   ///< total pen-down time
 };
 
