@@ -12,12 +12,57 @@
 namespace ductus::motion {
 namespace {
 
+/// Distances in bins of 0.5 µm up to 20 mm (and a tail beyond): the 99th percentile without
+/// keeping every sample (a big drawing is measured at millions of points).
+class DistanceHistogram {
+public:
+    void add(double d) {
+        ++count_;
+        const double bin = d / kBin;
+        if (bin < static_cast<double>(kBins)) ++bins_[static_cast<std::size_t>(bin)];
+        else tail_.push_back(d);
+    }
+    [[nodiscard]] std::size_t count() const { return count_; }
+    /// The value at rank floor(q (n − 1)), to the bin's upper edge.
+    [[nodiscard]] double quantile(double q) {
+        const auto rank = static_cast<std::size_t>(std::floor(q * static_cast<double>(count_ - 1)));
+        std::size_t seen = 0;
+        for (std::size_t b = 0; b < kBins; ++b) {
+            seen += bins_[b];
+            if (seen > rank) return static_cast<double>(b + 1) * kBin;
+        }
+        const auto k = static_cast<std::ptrdiff_t>(rank - seen);
+        std::nth_element(tail_.begin(), tail_.begin() + k, tail_.end());
+        return tail_[static_cast<std::size_t>(k)];
+    }
+
+private:
+    static constexpr double kBin = 5e-4;
+    static constexpr std::size_t kBins = 40'000;
+    std::vector<std::size_t> bins_ = std::vector<std::size_t>(kBins, 0);
+    std::vector<double> tail_;
+    std::size_t count_ = 0;
+};
+
 /// Directed distances from `from` (vertices and points every `spacing` along segments) to `grid`.
-void measure(std::span<const Polyline> from, const PolylineDistance& grid, double spacing, std::vector<double>& out, double& max) {
+/// Consecutive points lie near the same segment of `grid`: the distance to the last nearest
+/// segment bounds the true one from above, so when that bound cannot raise the maximum it is
+/// taken as the sample (the percentile is then an upper bound) and the grid search is skipped.
+void measure(std::span<const Polyline> from, const PolylineDistance& grid, double spacing, DistanceHistogram& out, double& max) {
+    constexpr std::size_t kNone = std::numeric_limits<std::size_t>::max();
+    std::size_t hint = kNone;
     auto at = [&](Vec2 p) {
-        const double d = grid.distance(p);
-        out.push_back(d);
-        max = std::max(max, d);
+        if (hint != kNone) {
+            const double bound = grid.segment_distance(p, hint);
+            if (bound <= max) {
+                out.add(bound);
+                return;
+            }
+        }
+        const auto n = grid.nearest(p);
+        hint = n.segment;
+        out.add(n.distance);
+        max = std::max(max, n.distance);
     };
     for (const Polyline& l : from) {
         if (l.empty()) continue;
@@ -42,7 +87,7 @@ std::optional<PathDeviation> path_deviation(std::span<const Polyline> input, std
     if (points(input) == 0 || points(drawn) == 0) return std::nullopt;
     const double spacing = spacing_mm > 0.0 ? spacing_mm : 0.05;
     PathDeviation d;
-    std::vector<double> all;
+    DistanceHistogram all;
     {
         const PolylineDistance to_input(input);
         measure(drawn, to_input, spacing, all, d.drawn_to_input_mm);
@@ -51,11 +96,9 @@ std::optional<PathDeviation> path_deviation(std::span<const Polyline> input, std
         const PolylineDistance to_drawn(drawn);
         measure(input, to_drawn, spacing, all, d.input_to_drawn_mm);
     }
-    d.points = all.size();
+    d.points = all.count();
     d.max_mm = std::max(d.drawn_to_input_mm, d.input_to_drawn_mm);
-    const auto k = static_cast<std::size_t>(std::floor(0.99 * static_cast<double>(all.size() - 1)));
-    std::nth_element(all.begin(), all.begin() + static_cast<std::ptrdiff_t>(k), all.end());
-    d.p99_mm = all[k];
+    d.p99_mm = std::min(all.quantile(0.99), d.max_mm);
     return d;
 }
 

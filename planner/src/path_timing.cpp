@@ -272,9 +272,12 @@ Trajectory time_path(const Trace& trace, const PathTimingOptions& o, PathTimingS
                              std::to_string(o.rate_hz) + " Hz, more than " + std::to_string(kMaxSamples) +
                              " samples (a peak speed far too low for its size?)");
         // Sample times: the rate grid and every vertex at its own time.
+        double shortest = dur;
+        for (const auto& piece : pieces) shortest = std::min(shortest, piece.second);
+        const double rate = std::clamp(o.samples_per_bell / shortest, std::min(o.min_rate_hz, o.rate_hz), o.rate_hz);
         times.clear();
-        const auto n = static_cast<std::size_t>(std::floor(dur * o.rate_hz));
-        for (std::size_t j = 0; j <= n; ++j) times.push_back(static_cast<double>(j) / o.rate_hz);
+        const auto n = static_cast<std::size_t>(std::floor(dur * rate));
+        for (std::size_t j = 0; j <= n; ++j) times.push_back(static_cast<double>(j) / rate);
         std::vector<double> vertex_time(pts.size(), 0.0);
         vertex_time.back() = dur;
         for (std::size_t i = 1; i + 1 < pts.size(); ++i) vertex_time[i] = chain.time_of(arc[i], vertex_time[i - 1]);

@@ -105,6 +105,11 @@ void PolylineDistance::build() {
     visit([this, &fill](std::size_t c, std::size_t s) { entries_[fill[c]++] = s; });
 }
 
+double PolylineDistance::segment_distance(Vec2 q, std::size_t segment) const {
+    const auto& [a, b] = segments_.at(segment);
+    return std::sqrt(closest_on_segment(q, a, b).distance2);
+}
+
 PolylineDistance::Nearest PolylineDistance::nearest(Vec2 q) const {
     // Cell of q, unclamped (q may lie outside the grid); limited so far points cannot overflow.
     constexpr double kFar = 1e12;

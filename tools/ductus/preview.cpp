@@ -58,9 +58,19 @@ void append_path_point(std::string& d, Vec2 q) {
     d += fmt(q.y);
 }
 
+/// Points closer than this (px) to the last one written are left out: a preview stays a few MB
+/// however many samples the drawing has (the last point of a line is always written).
+constexpr double kPreviewStepPx = 0.75;
+
 std::string polyline(const std::vector<Vec2>& pts, const Mapping& m) {
     std::string d;
-    for (const Vec2 p : pts) append_path_point(d, m.map(p));
+    Vec2 last{};
+    for (std::size_t i = 0; i < pts.size(); ++i) {
+        const Vec2 q = m.map(pts[i]);
+        if (!d.empty() && i + 1 < pts.size() && distance(q, last) < kPreviewStepPx) continue;
+        append_path_point(d, q);
+        last = q;
+    }
     return d;
 }
 
@@ -192,28 +202,49 @@ std::string render_svg(const Preview& input) {
             if (s.pen_down) vmax = std::max(vmax, norm(s.velocity));
         svg += "<g fill=\"none\" stroke-width=\"2\" stroke-linecap=\"round\"><title>trajectory (colour = speed)</title>\n";
         const auto& samples = preview.speed_coloured->samples;
-        // Consecutive samples of similar colour share one path element to keep files small.
-        std::string current_colour;
-        std::string d;
-        auto flush = [&] {
-            if (!d.empty()) svg += "<path stroke=\"" + current_colour + "\" d=\"" + d + "\"/>\n";
-            d.clear();
-        };
+        // One path element per colour (21 speed bins); a piece continues its bin's polyline when it
+        // starts where that one left off. Points closer than kPreviewStepPx to the last one written
+        // are left out, so the file stays small however many samples the drawing has.
+        constexpr int kBins = 21;
+        std::vector<std::string> d(kBins);
+        std::vector<Vec2> bin_end(kBins);
+        std::vector<bool> bin_open(kBins, false);
+        bool open = false;  // a run goes on from `last`
+        Vec2 last{};
+        double speed_sum = 0.0;
+        int speeds = 0;
         for (std::size_t i = 1; i < samples.size(); ++i) {
             const Sample& a = samples[i - 1];
             const Sample& b = samples[i];
-            if (!a.pen_down || !b.pen_down || a.segment != b.segment) continue;
-            const double frac = vmax > 0 ? 0.5 * (norm(a.velocity) + norm(b.velocity)) / vmax : 0.0;
-            const std::string colour = speed_colour(std::round(frac * 20.0) / 20.0);
-            const Vec2 p = m.map(a.position);
-            const Vec2 q = m.map(b.position);
-            if (colour != current_colour) {
-                flush();
-                current_colour = colour;
+            if (!a.pen_down || !b.pen_down || a.segment != b.segment) {
+                open = false;
+                continue;
             }
-            d += "M" + fmt(p.x) + " " + fmt(p.y) + "L" + fmt(q.x) + " " + fmt(q.y);
+            if (!open) {
+                last = m.map(a.position);
+                open = true;
+                speed_sum = 0.0;
+                speeds = 0;
+            }
+            speed_sum += 0.5 * (norm(a.velocity) + norm(b.velocity));
+            ++speeds;
+            const Vec2 q = m.map(b.position);
+            const bool run_ends = i + 1 == samples.size() || !samples[i + 1].pen_down || samples[i + 1].segment != b.segment;
+            if (!run_ends && distance(q, last) < kPreviewStepPx) continue;
+            const double frac = vmax > 0 ? speed_sum / speeds / vmax : 0.0;
+            const auto bin = std::clamp(static_cast<int>(std::lround(frac * (kBins - 1))), 0, kBins - 1);
+            std::string& path = d[static_cast<std::size_t>(bin)];
+            if (!bin_open[bin] || bin_end[bin] != last) path += "M" + fmt(last.x) + " " + fmt(last.y);
+            path += "L" + fmt(q.x) + " " + fmt(q.y);
+            bin_end[bin] = q;
+            bin_open[bin] = true;
+            last = q;
+            speed_sum = 0.0;
+            speeds = 0;
         }
-        flush();
+        for (int bin = 0; bin < kBins; ++bin)
+            if (!d[bin].empty())
+                svg += "<path stroke=\"" + speed_colour(static_cast<double>(bin) / (kBins - 1)) + "\" d=\"" + d[bin] + "\"/>\n";
         svg += "</g>\n";
     }
     for (const auto& layer : preview.points) {

@@ -22,7 +22,12 @@ struct PathTimingOptions {
     double junction_deviation = 0.01; ///< units: GRBL's junction model, v² = a·δ·sin(φ/2)/(1 − sin(φ/2))
     double corner_speed_ratio = 0.3;  ///< vertices whose junction speed is below this × peak speed are corners
     double asymmetry = 0.1;           ///< the bell's Ac (σ = √(−ln(1 − Ac))): 0.1 as in the paper
-    double rate_hz = 1000.0;          ///< samples per second (every vertex is a sample as well)
+    double rate_hz = 1000.0;          ///< samples per second at most (every vertex is a sample as well)
+    /// Adaptive sampling: each stroke is sampled at samples_per_bell over its shortest bell, between
+    /// min_rate_hz and rate_hz, so that long slow drawings do not take memory by the hour (the
+    /// machine's emitters interpolate between samples; vertices are always exact samples).
+    double samples_per_bell = 50.0;
+    double min_rate_hz = 100.0;
     double min_bell_s = 0.01;         ///< shortest bell
     double pen_up_gap_s = 0.1;        ///< time between strokes on the trajectory's clock
 };

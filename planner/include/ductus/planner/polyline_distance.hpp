@@ -28,6 +28,8 @@ public:
     };
     [[nodiscard]] Nearest nearest(Vec2 q) const;
     [[nodiscard]] double distance(Vec2 q) const { return nearest(q).distance; }
+    /// Distance from q to one segment (as numbered by nearest()): an upper bound on distance(q).
+    [[nodiscard]] double segment_distance(Vec2 q, std::size_t segment) const;
 
 private:
     void build();
