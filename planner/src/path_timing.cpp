@@ -171,6 +171,64 @@ double SpeedBell::time_at(double p) const {
     return (static_cast<double>(i) + f) / static_cast<double>(kTable - 1);
 }
 
+namespace {
+
+/// Constant-speed timing of one stroke (TimingProfile::constant): speeds at the vertices from a
+/// forward and a backward pass, then a trapezoid (or triangle) per segment.
+void time_stroke_constant(const std::vector<Vec2>& pts, const PathTimingOptions& o, double clock, std::uint32_t segment,
+                          Trajectory& out, PathTimingStats& st) {
+    const std::size_t n = pts.size();
+    const double a = o.acceleration, cruise = o.peak_speed;
+    std::vector<double> len(n - 1), v(n, 0.0);
+    for (std::size_t i = 0; i + 1 < n; ++i) len[i] = distance(pts[i], pts[i + 1]);
+    for (std::size_t i = 1; i + 1 < n; ++i)
+        v[i] = std::min(cruise, junction_speed(unit(pts[i] - pts[i - 1]), unit(pts[i + 1] - pts[i]), a, o.junction_deviation));
+    for (std::size_t i = 1; i < n; ++i) v[i] = std::min(v[i], std::sqrt(v[i - 1] * v[i - 1] + 2.0 * a * len[i - 1]));
+    for (std::size_t i = n - 1; i-- > 0;) v[i] = std::min(v[i], std::sqrt(v[i + 1] * v[i + 1] + 2.0 * a * len[i]));
+    double t = 0.0;
+    double next_grid = 0.0;
+    const double step = 1.0 / o.rate_hz;
+    out.samples.push_back({clock, pts[0], true, {}, segment});
+    for (std::size_t i = 0; i + 1 < n; ++i) {
+        const double va = v[i], vb = v[i + 1], L = len[i];
+        const double vp = std::max({va, vb, std::min(cruise, std::sqrt(std::max(0.0, a * L + 0.5 * (va * va + vb * vb))))});
+        const double d1 = (vp * vp - va * va) / (2.0 * a), d3 = (vp * vp - vb * vb) / (2.0 * a);
+        const double d2 = std::max(0.0, L - d1 - d3);
+        const double t1 = (vp - va) / a, t2 = vp > 0.0 ? d2 / vp : 0.0, t3 = (vp - vb) / a;
+        const double dur = t1 + t2 + t3;
+        const Vec2 u = unit(pts[i + 1] - pts[i]);
+        auto along = [&](double tau, double& speed) {
+            if (tau < t1) {
+                speed = va + a * tau;
+                return va * tau + 0.5 * a * tau * tau;
+            }
+            if (tau < t1 + t2) {
+                speed = vp;
+                return d1 + vp * (tau - t1);
+            }
+            const double r = std::min(tau - t1 - t2, t3);
+            speed = vp - a * r;
+            return std::min(L, d1 + d2 + vp * r - 0.5 * a * r * r);
+        };
+        while (next_grid < t + dur) {
+            if (next_grid > t) {
+                double speed = 0.0;
+                const double d = along(next_grid - t, speed);
+                out.samples.push_back({clock + next_grid, pts[i] + d * u, true, speed * u, segment});
+            }
+            next_grid += step;
+        }
+        t += dur;
+        if (vb <= 0.0 && i + 2 < n) ++st.corners;
+        out.samples.push_back({clock + t, pts[i + 1], true, vb * u, segment});
+    }
+    out.samples.back().velocity = {};
+    st.drawing_s += t;
+    ++st.bells;
+}
+
+}  // namespace
+
 Trajectory time_path(const Trace& trace, const PathTimingOptions& o, PathTimingStats* stats) {
     require_positive(o.peak_speed, "peak speed");
     require_positive(o.acceleration, "acceleration");
@@ -198,6 +256,19 @@ Trajectory time_path(const Trace& trace, const PathTimingOptions& o, PathTimingS
         if (si > 0 || !out.samples.empty()) clock += o.pen_up_gap_s;
         if (pts.size() == 1) {  // a dot: the pen comes down and lifts again
             out.samples.push_back({clock, pts[0], true, {}, segment});
+            continue;
+        }
+        if (o.profile == TimingProfile::constant) {
+            double length = 0.0;
+            for (std::size_t i = 1; i < pts.size(); ++i) length += distance(pts[i - 1], pts[i]);
+            if ((st.drawing_s + length / o.peak_speed) * o.rate_hz > kMaxSamples)
+                throw InputError("path timing: the drawing would last more than " + std::to_string(kMaxSamples / o.rate_hz) +
+                                 " s pen down (a speed far too low for its size?)");
+            time_stroke_constant(pts, o, clock, segment, out, st);
+            clock = out.samples.back().t;
+            if (st.drawing_s * o.rate_hz > kMaxSamples)
+                throw InputError("path timing: the drawing would last " + std::to_string(st.drawing_s) + " s pen down, more than " +
+                                 std::to_string(kMaxSamples) + " samples");
             continue;
         }
         arc.assign(pts.size(), 0.0);

@@ -161,6 +161,16 @@ void add_geometry_flags(CLI::App* cmd, GeometryFlags& f) {
         ->check(CLI::PositiveNumber);
     cmd->add_option("--speed", f.speed, "Exact geometry: peak pen-down speed of the speed bells, mm/s (default: 80 % of the machine's limit)")
         ->check(CLI::PositiveNumber);
+    cmd->add_option("--timing", f.timing,
+                    "Exact geometry: bell (ΣΛ speed bells between corners, the default) or constant (cruise at --speed with "
+                    "acceleration ramps and junction speeds, as axicli and GRBL plan; default speed 25 % of the machine's)")
+        ->capture_default_str()
+        ->check(CLI::IsMember({"bell", "constant"}));
+    cmd->add_option("--travel-speed", f.travel_speed, "Pen-up speed, mm/s (default: the machine profile's travel velocity)")
+        ->check(CLI::PositiveNumber);
+    cmd->add_option("--accel", f.accel_percent, "Accelerations as a percentage of the machine's (pen down and up)")
+        ->capture_default_str()
+        ->check(CLI::Range(1.0, 100.0));
     cmd->add_flag("--no-join", f.no_join,
                   "Exact geometry: lift the pen between every two paths of the file, even where one continues the other");
     cmd->add_flag("--strict", f.strict, "Treat warnings (content not drawn, tolerance missed) as errors: exit 2, no output");
@@ -283,6 +293,12 @@ PreparedInput prepare_input(const std::string& path, const motion::MachineProfil
     const Vec2 home = placement.to_machine.inverse().apply(m.home);
     const Vec2 park = placement.to_machine.inverse().apply(m.park());
     PathTimingOptions timing = machine_path_timing(m, geometry.speed);
+    if (geometry.timing == "constant") {
+        if (!exact) throw InputError("--timing constant applies to --geometry exact (ΣΛ strokes keep their own timing)");
+        timing.profile = TimingProfile::constant;
+        // axicli's default pen-down speed: 25 % of the machine's.
+        if (geometry.speed <= 0.0) timing.peak_speed = 0.25 * timing.peak_speed / 0.8;
+    }
     const double machine_speed = timing.peak_speed;
     timing.peak_speed /= scale;
     timing.acceleration /= scale;
@@ -408,8 +424,27 @@ PreparedInput prepare_input(const std::string& path, const motion::MachineProfil
     return in;
 }
 
-CompiledInput compile_input(const std::string& path, const motion::MachineProfile& m, motion::OutputFormat format,
+motion::MachineProfile adjusted_machine(const motion::MachineProfile& base, const GeometryFlags& geometry) {
+    motion::MachineProfile m = base;
+    if (geometry.travel_speed > 0.0) {
+        const double most = std::min(m.actuators[0].velocity, m.actuators[1].velocity);
+        if (m.actuators[0].unit == "mm" && geometry.travel_speed > most + 1e-9)
+            throw InputError("--travel-speed " + std::to_string(geometry.travel_speed) + " mm/s exceeds machine '" + m.name +
+                             "''s actuator limit of " + std::to_string(most) + " mm/s");
+        m.travel.velocity = geometry.travel_speed;
+    }
+    if (geometry.accel_percent < 100.0) {
+        const double f = geometry.accel_percent / 100.0;
+        for (auto& a : m.actuators) a.acceleration *= f;
+        m.travel.acceleration *= f;
+        m.gcode.acceleration *= f;
+    }
+    return m;
+}
+
+CompiledInput compile_input(const std::string& path, const motion::MachineProfile& machine, motion::OutputFormat format,
                             const LayoutFlags& layout, const GeometryFlags& geometry, double rate_hz, bool quiet) {
+    const motion::MachineProfile m = adjusted_machine(machine, geometry);
     PreparedInput in = prepare_input(path, m, layout, geometry, rate_hz);
     CompiledInput out;
     out.program = motion::compile(in.trajectory, m, format, in.options, &out.report);

@@ -57,6 +57,9 @@ struct GeometryFlags {
     std::string geometry = "auto";  ///< exact | sigma | auto (exact for drawings without timing)
     double tolerance = 0.1;         ///< mm at plotted size
     double speed = 0.0;             ///< exact geometry: peak pen-down speed, mm/s (0 = from the machine)
+    std::string timing = "bell";    ///< exact geometry: bell (ΣΛ speed bells) | constant (cruise and ramps)
+    double travel_speed = 0.0;      ///< pen-up speed, mm/s (0 = the machine's)
+    double accel_percent = 100.0;   ///< of the machine's accelerations
     bool strict = false;            ///< warnings are errors (exit 2)
     bool no_join = false;           ///< exact geometry: keep every pen lift of the file
     LayerFlags paths;
@@ -88,6 +91,9 @@ struct CompiledInput {
     motion::Program program;
     motion::ProgramReport report;
 };
+/// The machine as these flags run it: --travel-speed and --accel applied (InputError beyond its limits).
+motion::MachineProfile adjusted_machine(const motion::MachineProfile& m, const GeometryFlags& geometry);
+
 CompiledInput compile_input(const std::string& path, const motion::MachineProfile& m, motion::OutputFormat format,
                             const LayoutFlags& layout, const GeometryFlags& geometry, double rate_hz, bool quiet = false);
 

@@ -15,7 +15,13 @@
 
 namespace ductus {
 
+/// bell: the ΣΛ speed bells below. constant: the honest baseline plotter drivers use (axicli,
+/// saxi, GRBL): cruise at peak_speed, accelerate and decelerate at `acceleration`, through each
+/// vertex at no more than its junction speed (a forward and a backward pass, as GRBL's planner).
+enum class TimingProfile { bell, constant };
+
 struct PathTimingOptions {
+    TimingProfile profile = TimingProfile::bell;
     double peak_speed = 80.0;         ///< units/s: the fastest any bell may reach
     double acceleration = 1000.0;     ///< units/s²: bound on the bells' acceleration; the junction model's
     double jerk = 0.0;                ///< units/s³: bound on the bells' jerk (0 = none)
