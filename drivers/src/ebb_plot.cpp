@@ -84,6 +84,18 @@ std::vector<std::string> ebb_resume_preamble(const std::vector<std::string>& pro
     return out;
 }
 
+std::vector<std::string> ebb_exchange(Transport& t, const Clock& clock, const std::vector<std::string>& commands,
+                                      const link::EbbOptions& options, double poll_s) {
+    EbbPlotJob job;
+    job.options = options;
+    job.poll_s = poll_s;
+    const PlotHooks hooks;
+    Runner runner(t, clock, job, hooks);
+    std::vector<link::StreamLine> lines;
+    for (const auto& c : commands) lines.push_back({c, -1});
+    return runner.query(std::move(lines), false).query_data();
+}
+
 PlotResult plot_ebb(Transport& t, const Clock& clock, const EbbPlotJob& job, const PlotHooks& hooks) {
     PlotResult result;
     result.estimated_s = job.estimated_s;

@@ -84,7 +84,8 @@ void run_serve(const ServeOptions& o) {
     sa.sa_flags = 0;  // no SA_RESTART: poll returns on the signal
     sigaction(SIGINT, &sa, nullptr);
     sigaction(SIGTERM, &sa, nullptr);
-    sim::PtyServer server(*device, {o.link, speed, true});
+    // An Arduino (GRBL, the arm firmware) resets when its port opens (DTR); an EiBotBoard does not.
+    sim::PtyServer server(*device, {o.link, speed, o.kind != "ebb"});
     std::cout << server.slave_path() << std::endl;
     std::cerr << "ductus sim serve: " << o.kind << " on " << server.slave_path()
               << (o.link.empty() ? "" : " (link " + o.link + ")") << ", speed " << o.speed << "; Ctrl-C stops\n";

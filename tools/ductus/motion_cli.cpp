@@ -171,6 +171,9 @@ void add_geometry_flags(CLI::App* cmd, GeometryFlags& f) {
     cmd->add_option("--accel", f.accel_percent, "Accelerations as a percentage of the machine's (pen down and up)")
         ->capture_default_str()
         ->check(CLI::Range(1.0, 100.0));
+    cmd->add_option("--pen-up", f.pen_up, "Pen-up height: % on EBB machines (axicli's 0–100 scale), else the profile's unit (servo S, Z mm)")
+        ->check(CLI::NonNegativeNumber);
+    cmd->add_option("--pen-down", f.pen_down, "Pen-down height, likewise")->check(CLI::NonNegativeNumber);
     cmd->add_flag("--no-join", f.no_join,
                   "Exact geometry: lift the pen between every two paths of the file, even where one continues the other");
     cmd->add_flag("--strict", f.strict, "Treat warnings (content not drawn, tolerance missed) as errors: exit 2, no output");
@@ -433,6 +436,11 @@ motion::MachineProfile adjusted_machine(const motion::MachineProfile& base, cons
                              "''s actuator limit of " + std::to_string(most) + " mm/s");
         m.travel.velocity = geometry.travel_speed;
     }
+    // EBB pens in axicli's percent scale (values above 100 are servo units, as the profile's own);
+    // G-code pens in the profile's unit (spindle S for a servo, Z mm).
+    auto pen_value = [&](double v) { return m.pen.kind == motion::PenKind::ebb && v <= 100.0 ? motion::ebb_servo_from_percent(v) : v; };
+    if (geometry.pen_up >= 0.0) m.pen.up = pen_value(geometry.pen_up);
+    if (geometry.pen_down >= 0.0) m.pen.down = pen_value(geometry.pen_down);
     if (geometry.accel_percent < 100.0) {
         const double f = geometry.accel_percent / 100.0;
         for (auto& a : m.actuators) a.acceleration *= f;

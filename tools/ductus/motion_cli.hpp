@@ -60,6 +60,8 @@ struct GeometryFlags {
     std::string timing = "bell";    ///< exact geometry: bell (ΣΛ speed bells) | constant (cruise and ramps)
     double travel_speed = 0.0;      ///< pen-up speed, mm/s (0 = the machine's)
     double accel_percent = 100.0;   ///< of the machine's accelerations
+    double pen_up = -1.0;           ///< ≥ 0: pen-up height (EBB: %, or servo units above 100; else the profile's unit)
+    double pen_down = -1.0;         ///< ≥ 0: pen-down height, likewise
     bool strict = false;            ///< warnings are errors (exit 2)
     bool no_join = false;           ///< exact geometry: keep every pen lift of the file
     LayerFlags paths;

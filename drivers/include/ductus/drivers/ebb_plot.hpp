@@ -28,6 +28,11 @@ struct EbbPlotJob {
 std::vector<std::string> ebb_resume_preamble(const std::vector<std::string>& program, const link::EbbState& at,
                                              std::optional<bool> board_pen_up);
 
+/// Sends `commands` (queries among them) once the board is idle and returns the data lines the
+/// queries answered (QS: "m1,m2", QP: "0"/"1", …).
+std::vector<std::string> ebb_exchange(Transport& transport, const Clock& clock, const std::vector<std::string>& commands,
+                                      const link::EbbOptions& options = {}, double poll_s = 0.005);
+
 PlotResult plot_ebb(Transport& transport, const Clock& clock, const EbbPlotJob& job, const PlotHooks& hooks = {});
 
 }  // namespace ductus::drivers

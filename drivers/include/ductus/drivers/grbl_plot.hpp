@@ -72,6 +72,9 @@ struct PlotResult {
     std::vector<std::string> warnings;
 };
 
+/// Connects and returns one status report once the device is at rest (its position, state, spindle).
+link::GrblStatus read_grbl_status(Transport& transport, const Clock& clock, link::GrblStreamerOptions options, double poll_s = 0.005);
+
 /// Connects, reads `$$` and returns the settings (the device is left idle and connected).
 link::GrblSettings read_grbl_settings(Transport& transport, const Clock& clock, link::GrblStreamerOptions options, double poll_s = 0.005);
 

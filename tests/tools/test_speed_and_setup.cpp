@@ -1,0 +1,155 @@
+// Speed in plotter terms and setting a machine up: per-gesture time scaling, --timing constant,
+// --travel-speed, --accel, pen heights, and `ductus pen|motors|walk` against `ductus sim serve`
+// (started by fork/exec, stopped by PID, every wait bounded).
+#include <catch2/catch.hpp>
+
+#include <signal.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "ductus/motion/machine.hpp"
+#include "support/child_process.hpp"
+#include "support/plot_decode.hpp"
+#include "support/run_command.hpp"
+
+using namespace ductus;
+using namespace ductus::test;
+using namespace ductus::testing;
+using Catch::Matchers::Contains;
+
+namespace {
+
+const std::string kSvg = std::string(DUCTUS_SHARED_DATA_DIR) + "/svg/";
+
+nlohmann::json compile_json(const std::string& args) {
+    const auto r = run_ductus("compile " + args + " --json");
+    INFO(r.err);
+    REQUIRE(r.exit_code == 0);
+    return nlohmann::json::parse(r.out);
+}
+
+/// Largest F of the G1 lines while the pen is down (M3 S1000 lowers it on grbl-servo).
+double max_draw_feed(const std::string& gcode) {
+    std::istringstream in(gcode);
+    std::string line;
+    bool down = false;
+    double f = 0;
+    while (std::getline(in, line)) {
+        if (line.rfind("M3 S1000", 0) == 0) down = true;
+        else if (line.rfind("M3", 0) == 0 || line.rfind("M5", 0) == 0) down = false;
+        const auto p = line.find(" F");
+        if (down && line.rfind("G1 X", 0) == 0 && p != std::string::npos) f = std::max(f, std::atof(line.c_str() + p + 2));
+    }
+    return f;
+}
+
+/// The last row of a `sim serve --log` motion log: x, y and the pen.
+std::array<double, 3> last_logged(const std::string& csv) {
+    std::istringstream in(csv);
+    std::string line, last;
+    while (std::getline(in, line))
+        if (!line.empty()) last = line;
+    const auto f = split_fields(last, ',');
+    REQUIRE(f.size() >= 5);
+    return {std::atof(f[1].c_str()), std::atof(f[2].c_str()), std::atof(f[4].c_str())};
+}
+
+}  // namespace
+
+TEST_CASE("each gesture gets its own time scale unless --time-scale global", "[cli][speed]") {
+    TempDir dir;
+    const std::string in = kSvg + "vpype-two_layers_a4.svg";
+    const auto per = compile_json(in + " --machine axidraw-a3 -o " + dir.file("p.ebb"));
+    const auto global = compile_json(in + " --machine axidraw-a3 --time-scale global -o " + dir.file("g.ebb"));
+    CHECK(per["time_scale_mode"] == "per-gesture");
+    const auto& k = per["gesture_time_scale"];
+    CHECK(k["min"].get<double>() >= 1.0);
+    CHECK(k["min"].get<double>() <= k["median"].get<double>());
+    CHECK(k["median"].get<double>() <= k["max"].get<double>());
+    CHECK(k["min"].get<double>() < k["max"].get<double>());  // the gestures differ
+    CHECK(global["gesture_time_scale"]["min"] == global["gesture_time_scale"]["max"]);
+    CHECK(global["time_scale"].get<double>() == Approx(k["max"].get<double>()));
+    // The same limits, each gesture only as slow as it must be: the plot is shorter.
+    CHECK(per["duration_s"].get<double>() < global["duration_s"].get<double>());
+    for (const auto& a : per["actuators"]) {
+        CHECK(a["acceleration"].get<double>() <= a["acceleration_limit"].get<double>() * 1.0001);
+        CHECK(a["velocity"].get<double>() <= a["velocity_limit"].get<double>() * 1.0001);
+    }
+}
+
+TEST_CASE("--timing constant cruises at --speed with ramps, the axicli baseline", "[cli][speed]") {
+    TempDir dir;
+    const std::string in = kSvg + "axidraw-hatch_fill_tests.svg";
+    const std::string out = dir.file("c.gcode");
+    const auto c = compile_json(in + " --machine grbl-servo --timing constant --speed 20 -o " + out);
+    // Cruise at 20 mm/s: the planned axis speeds (before any time scale) reach it on the long
+    // horizontal and vertical lines and never exceed it.
+    double fastest = 0;
+    for (const auto& a : c["actuators"]) fastest = std::max(fastest, a["unscaled"]["velocity"].get<double>());
+    CHECK(fastest <= 20.0 * 1.01);
+    CHECK(fastest >= 20.0 * 0.95);
+    CHECK(max_draw_feed(slurp(out)) > 0.0);
+    CHECK(c["input_deviation_mm"].get<double>() <= 0.1);
+    const auto b = compile_json(in + " --machine grbl-servo --speed 20 -o " + dir.file("b.gcode"));
+    // Bells to a 20 mm/s peak average less than a 20 mm/s cruise.
+    CHECK(b["drawing_s"].get<double>() > c["drawing_s"].get<double>());
+    const auto bad = run_ductus("compile " + kSvg + "../gml/TemptAtoZ.gml --machine grbl-servo --timing constant -o " + dir.file("x"));
+    CHECK(bad.exit_code == 2);
+    CHECK_THAT(bad.err, Contains("--timing constant applies to --geometry exact"));
+}
+
+TEST_CASE("--travel-speed, --accel and pen heights in plotter terms", "[cli][speed][pen]") {
+    TempDir dir;
+    const std::string in = kSvg + "vpype-cmyk_file1.svg";
+    const auto base = compile_json(in + " --machine axidraw -o " + dir.file("a.ebb"));
+    const auto slow = compile_json(in + " --machine axidraw --travel-speed 20 --accel 50 -o " + dir.file("s.ebb"));
+    CHECK(slow["duration_s"].get<double>() > base["duration_s"].get<double>());
+    for (const auto& a : slow["actuators"]) CHECK(a["acceleration"].get<double>() <= 0.5 * 1016.0 * 1.0001);
+    const auto too_fast = run_ductus("compile " + in + " --machine axidraw --travel-speed 900 -o " + dir.file("x.ebb"));
+    CHECK(too_fast.exit_code == 2);
+    CHECK_THAT(too_fast.err, Contains("--travel-speed"));
+    // AxiDraw pen heights in axicli's percent: 40 % is servo position 9855 + 0.4 × (27831 − 9855).
+    compile_json(in + " --machine axidraw --pen-down 40 --pen-up 70 -o " + dir.file("h.ebb"));
+    const std::string ebb = slurp(dir.file("h.ebb"));
+    CHECK_THAT(ebb, Contains("SC,5," + std::to_string(static_cast<int>(motion::ebb_servo_from_percent(40)))));
+    CHECK_THAT(ebb, Contains("SC,4," + std::to_string(static_cast<int>(motion::ebb_servo_from_percent(70)))));
+}
+
+TEST_CASE("ductus pen, walk and motors set a machine up, inside its work area", "[cli][pen][pty]") {
+    TempDir dir;
+    const std::string pty = dir.file("ebb.pty");
+    const std::string log = dir.file("motion.csv");
+    Child serve({DUCTUS_BINARY, "sim", "serve", "ebb", "--machine", "axidraw", "--speed", "5", "--link", pty, "--log", log},
+                dir.file("serve.out"), dir.file("serve.err"));
+    REQUIRE(wait_for([&] { return std::filesystem::exists(pty); }, 10));
+    auto run = [&](const std::string& args) {
+        const auto r = run_ductus(args + " --machine axidraw --port " + pty + " --json", 30);
+        INFO(args << ": " << r.err);
+        REQUIRE(r.exit_code == 0);
+        return nlohmann::json::parse(r.out);
+    };
+    CHECK(run("pen down")["pen"] == "down");
+    CHECK(run("pen toggle")["pen"] == "up");  // the board keeps its state between connections, as an EBB does
+    CHECK(run("pen toggle")["pen"] == "down");
+    run("walk 120 40");  // lifts the pen first
+    const auto outside = run_ductus("walk 120 400 --machine axidraw --port " + pty, 30);
+    CHECK(outside.exit_code == 2);
+    CHECK_THAT(outside.err, Contains("outside machine 'axidraw''s work area"));
+    CHECK(run("motors off")["motors"] == "off");
+    serve.signal(SIGTERM);
+    REQUIRE(serve.wait(20) >= 0);
+    const auto at = last_logged(slurp(log));
+    CHECK(at[0] == Approx(120.0).margin(0.02));
+    CHECK(at[1] == Approx(40.0).margin(0.02));
+    CHECK(at[2] < 0.5);  // pen up
+    // GRBL: pen lines and a move, against the in-process simulator.
+    const auto g = run_ductus("walk 10 20 --machine grbl-servo --port sim:grbl --json", 30);
+    CHECK(g.exit_code == 0);
+    const auto arm = run_ductus("pen up --machine scara --port sim:arm", 30);
+    CHECK(arm.exit_code == 2);
+}
