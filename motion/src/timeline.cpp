@@ -175,10 +175,12 @@ Timing timing_for(const MachineProfile& m, OutputFormat f) {
     }
 }
 
-Timeline build_timeline(const Trajectory& input, const MachineProfile& m, const CompileOptions& o, Timing timing) {
+Timeline build_timeline(const Trajectory& input, const MachineProfile& m, const CompileOptions& o, Timing timing,
+                        Trajectory* release) {
     const double quantum = timing.quantum;
     Timeline tl;
     LayoutResult placed = layout_placed(input, m, o.layout, o.clip);
+    if (release) std::vector<Sample>().swap(release->samples);  // the gestures hold the samples now
     tl.gestures = std::move(placed.gestures);
     tl.placement = std::move(placed.placement);
     tl.clipped = guard_envelope(tl.gestures, m, o.clip, o.layout.slack_mm);
@@ -338,8 +340,26 @@ Program compile(const Trajectory& input, const MachineProfile& m, OutputFormat f
     return compile(input, m, format, o, report, nullptr);
 }
 
+namespace {
+
+Program compile_impl(const Trajectory& input, Trajectory* release, const MachineProfile& m, OutputFormat format,
+                     const CompileOptions& o, ProgramReport* report, StageTimes* times);
+
+}  // namespace
+
+Program compile(Trajectory&& input, const MachineProfile& m, OutputFormat format, const CompileOptions& o, ProgramReport* report) {
+    return compile_impl(input, &input, m, format, o, report, nullptr);
+}
+
 Program compile(const Trajectory& input, const MachineProfile& m, OutputFormat format, const CompileOptions& o,
                 ProgramReport* report, StageTimes* times) {
+    return compile_impl(input, nullptr, m, format, o, report, times);
+}
+
+namespace {
+
+Program compile_impl(const Trajectory& input, Trajectory* release, const MachineProfile& m, OutputFormat format,
+                     const CompileOptions& o, ProgramReport* report, StageTimes* times) {
     // CPU time of this thread: on a shared machine, wall time would count time spent preempted.
     auto cpu_now = [] {
         timespec ts{};
@@ -354,7 +374,7 @@ Program compile(const Trajectory& input, const MachineProfile& m, OutputFormat f
     if (format == OutputFormat::ebb && m.dialect != Dialect::ebb)
         throw InputError("machine '" + m.name + "' speaks " + std::string(to_string(m.dialect)) +
                          "; --format ebb needs an EiBotBoard machine (dialect ebb)");
-    const detail::Timeline tl = detail::build_timeline(input, m, o, detail::timing_for(m, format));
+    const detail::Timeline tl = detail::build_timeline(input, m, o, detail::timing_for(m, format), release);
     ProgramReport r;
     r.machine = m.name;
     r.time_scale = tl.scaling.k;
@@ -415,6 +435,8 @@ Program compile(const Trajectory& input, const MachineProfile& m, OutputFormat f
     if (report) *report = std::move(r);
     return program;
 }
+
+}  // namespace
 
 MachineTimeline plan_timeline(const Trajectory& input, const MachineProfile& m, const CompileOptions& o, double rate_hz) {
     if (!(rate_hz > 0.0)) throw InputError("sample rate must be > 0");

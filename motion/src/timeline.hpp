@@ -60,7 +60,9 @@ struct Timing {
     double min_motion = 0.0;    ///< shortest non-empty travel or draw phase (EBB: the minimum SM duration)
 };
 Timing timing_for(const MachineProfile& m, OutputFormat f);
-Timeline build_timeline(const Trajectory& input, const MachineProfile& m, const CompileOptions& o, Timing timing);
+/// `release`: the input may be freed once it is laid out (it is the same object as `input`).
+Timeline build_timeline(const Trajectory& input, const MachineProfile& m, const CompileOptions& o, Timing timing,
+                        Trajectory* release = nullptr);
 
 /// Position (and velocity) of a placed gesture at time t on its own clock; holds at the ends.
 Vec2 gesture_position(const PlacedGesture& g, double t, Vec2* velocity = nullptr);

@@ -439,6 +439,7 @@ DryRunResult dry_run(std::string_view program_text, ProgramKind kind, const moti
             if (reply.empty()) throw WorkError("dry run: the simulated GRBL stopped answering at line " + std::to_string(answered + 1));
             if (reply == "ok" || reply.rfind("error:", 0) == 0) {
                 if (reply != "ok") ++r.errors;
+                if (options.progress && answered % 1024 == 0) options.progress(static_cast<double>(answered) / static_cast<double>(lines.size()));
                 used -= in_flight.front();
                 in_flight.pop_front();
                 ++answered;
@@ -477,6 +478,7 @@ DryRunResult dry_run(std::string_view program_text, ProgramKind kind, const moti
             if (reply.empty()) throw WorkError("dry run: the simulated EBB stopped answering at command " + std::to_string(answered + 1));
             if (reply == "OK" || reply.rfind("!", 0) == 0) {
                 if (reply != "OK") ++r.errors;
+                if (options.progress && answered % 1024 == 0) options.progress(static_cast<double>(answered) / static_cast<double>(lines.size()));
                 --pending;
                 ++answered;
             }

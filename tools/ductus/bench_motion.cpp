@@ -3,7 +3,16 @@
 // guard, IK and time scaling; the same for EBB moves. Times are the thread's CPU time, so a busy
 // shared machine does not count time the bench spent preempted.
 #include <malloc.h>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
 
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+
+#include <algorithm>
 #include <chrono>
 #include <iostream>
 #include <random>
@@ -13,6 +22,7 @@
 #include "command.hpp"
 #include "ductus/motion/compile.hpp"
 #include "ductus/motion/machine.hpp"
+#include "ductus/planner/errors.hpp"
 #include "ductus/planner/trajectory.hpp"
 
 namespace ductus::cli {
@@ -63,7 +73,62 @@ Measure measure(const Trajectory& t, const motion::MachineProfile& m, motion::Ou
     return r;
 }
 
-void run_motion_bench(const std::vector<std::string>&) {
+/// A big plotter drawing: `points` points in polylines of 200, smooth random walks on an A3 page.
+void write_big_svg(const std::string& path, std::size_t points, std::uint32_t seed) {
+    std::mt19937_64 rng(seed);
+    std::uniform_real_distribution<double> u(0.0, 1.0);
+    std::ofstream out(path);
+    out << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"420mm\" height=\"297mm\" viewBox=\"0 0 420 297\">\n";
+    char buf[64];
+    for (std::size_t done = 0; done < points;) {
+        double x = 20 + 380 * u(rng), y = 20 + 257 * u(rng), heading = 6.283 * u(rng);
+        out << "<polyline fill=\"none\" stroke=\"black\" points=\"";
+        for (int i = 0; i < 200 && done < points; ++i, ++done) {
+            std::snprintf(buf, sizeof buf, "%.2f,%.2f ", x, y);
+            out << buf;
+            heading += 0.6 * (u(rng) - 0.5);
+            x = std::clamp(x + 0.5 * std::cos(heading), 5.0, 415.0);
+            y = std::clamp(y + 0.5 * std::sin(heading), 5.0, 292.0);
+        }
+        out << "\"/>\n";
+    }
+    out << "</svg>\n";
+}
+
+/// `ductus compile` of that drawing in a child process: its wall time and peak resident memory.
+nlohmann::json big_compile(std::size_t points) {
+    const auto dir = std::filesystem::temp_directory_path() / ("ductus-bench-" + std::to_string(::getpid()));
+    std::filesystem::create_directories(dir);
+    const std::string svg = (dir / "big.svg").string();
+    write_big_svg(svg, points, 5);
+    const std::string out = (dir / "big.ebb").string(), preview = (dir / "preview.svg").string();
+    const auto begin = std::chrono::steady_clock::now();
+    const pid_t pid = ::fork();
+    if (pid == 0) {
+        ::execl("/proc/self/exe", "ductus", "compile", svg.c_str(), "--machine", "axidraw-a3", "-o", out.c_str(), "--svg", preview.c_str(),
+                "--no-progress", static_cast<char*>(nullptr));
+        ::_exit(127);
+    }
+    int status = 0;
+    rusage usage{};
+    ::wait4(pid, &status, 0, &usage);
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - begin).count();
+    nlohmann::json j{{"big_points", points},
+                     {"big_compile_s", seconds},
+                     {"big_compile_peak_mb", static_cast<double>(usage.ru_maxrss) / 1024.0},
+                     {"big_compile_exit", WIFEXITED(status) ? WEXITSTATUS(status) : -1},
+                     {"big_preview_mb", std::filesystem::exists(preview) ? static_cast<double>(std::filesystem::file_size(preview)) / 1e6 : 0.0}};
+    std::filesystem::remove_all(dir);
+    return j;
+}
+
+void run_motion_bench(const std::vector<std::string>& args) {
+    std::size_t big_points = 1'000'000;
+    for (std::size_t i = 0; i < args.size(); ++i) {
+        if (args[i] == "--big-points" && i + 1 < args.size()) big_points = std::stoul(args[++i]);
+        else if (args[i] == "--no-big") big_points = 0;
+        else throw InputError("bench motion: unknown argument '" + args[i] + "' (--big-points N, --no-big)");
+    }
     // Keep freed memory in the process between rounds: otherwise glibc unmaps the large buffers
     // after every compile and each round mostly measures the kernel zeroing fresh pages.
     mallopt(M_MMAP_THRESHOLD, 256 * 1024 * 1024);
@@ -90,7 +155,8 @@ void run_motion_bench(const std::vector<std::string>&) {
                                   {"moves_per_compile", e.report.motion_segments},
                                   {"moves_per_s", static_cast<double>(e.segments) / e.stages.emit_s},
                                   {"moves_per_s_end_to_end", static_cast<double>(e.segments) / e.seconds},
-                                  {"chord_error_mm", e.report.chord_error_mm}}}}
+                                  {"chord_error_mm", e.report.chord_error_mm}}},
+                                {"big", big_points > 0 ? big_compile(big_points) : nlohmann::json(nullptr)}}
                      .dump()
               << "\n";
 }

@@ -30,13 +30,17 @@ struct CompileCliOptions {
     GeometryFlags geometry;
     bool json = false;
     std::string colour = "auto";
+    bool no_progress = false;
 };
 
 void run_compile(const CompileCliOptions& o) {
     const motion::MachineProfile m = motion::load_machine(o.machine);
     const motion::OutputFormat format = o.format.empty() ? motion::native_format(m) : motion::parse_format(o.format);
     // Everything is computed (and the envelope guard passed) before any file is written.
-    const CompiledInput compiled = compile_input(o.input, m, format, o.layout, o.geometry, o.rate);
+    ProgressBar bar("compile", !o.no_progress);
+    const CompiledInput compiled =
+        compile_input(o.input, m, format, o.layout, o.geometry, o.rate, false, [&](double f, std::string_view stage) { bar.update(f, stage); });
+    bar.finish();
     const motion::Program& program = compiled.program;
     const motion::ProgramReport& report = compiled.report;
     const nlohmann::json report_json = motion::report_to_json(report);
@@ -78,6 +82,7 @@ void setup_compile(CLI::App& root) {
     cmd->add_option("--report", opts->report,
                     "Write the report (duration_s, time_scale, input_deviation_mm, input_deviation_p99_mm, page, warnings, …) as JSON");
     cmd->add_option("--svg", opts->svg, "Write an SVG preview of the program");
+    cmd->add_flag("--no-progress", opts->no_progress, "No progress bar (it shows only when standard error is a terminal)");
     cmd->add_option("--colour-by,--color-by", opts->colour,
                     "Preview colours: speed (slow blue to fast red), pen (each pen's ink), auto (pen when there are several pens)")
         ->capture_default_str()

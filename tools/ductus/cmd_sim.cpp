@@ -115,6 +115,7 @@ struct RunOptions {
     std::string plan_log;
     double baud = 115200.0;
     bool json = false;
+    bool no_progress = false;
 };
 
 nlohmann::json report_json(const sim::DryRunResult& r, const std::string& machine) {
@@ -159,8 +160,11 @@ void run_run(const RunOptions& o) {
     if (!o.planned.empty()) planned = trajectory_from_csv(read_input(o.planned), o.planned);
     sim::DryRunOptions dro;
     dro.baud = o.baud;
+    ProgressBar bar("sim run", !o.no_progress);
+    dro.progress = [&](double f) { bar.update(f, "streaming"); };
     const sim::DryRunResult r =
         sim::dry_run(text, format == "ebb" ? sim::ProgramKind::ebb : sim::ProgramKind::gcode, m, dro, planned);
+    bar.finish();
     const nlohmann::json rep = report_json(r, m.name);
     if (!o.log.empty()) write_output(o.log, r.log.to_csv());
     if (!o.plan_log.empty()) write_output(o.plan_log, trajectory_to_csv(r.planned));
@@ -221,6 +225,7 @@ void setup_sim(CLI::App& root) {
     run->add_option("--planned", ro->planned, "Planned trajectory CSV (from `ductus sample --machine`) to compare against; default: recomputed from the program");
     run->add_option("--baud", ro->baud, "Serial line rate modelled between streamer and device (0 = instant)")->capture_default_str();
     run->add_flag("--json", ro->json, "Print the report on stdout");
+    run->add_flag("--no-progress", ro->no_progress, "No progress bar (it shows only when standard error is a terminal)");
     run->callback([ro] { run_run(*ro); });
 }
 

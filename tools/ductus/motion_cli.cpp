@@ -221,7 +221,11 @@ void layer_notes(const Trace& whole, const Trace& selected, GroupBy group_by, st
 }  // namespace
 
 PreparedInput prepare_input(const std::string& path, const motion::MachineProfile& m, const LayoutFlags& layout,
-                            const GeometryFlags& geometry, double rate_hz) {
+                            const GeometryFlags& geometry, double rate_hz, const StageProgress& progress) {
+    auto report = [&](double f, std::string_view stage) {
+        if (progress) progress(f, stage);
+    };
+    report(0.0, "reading");
     PreparedInput in;
     const std::string text = read_input(path);
     const std::string source = path == "-" ? "<stdin>" : path;
@@ -323,6 +327,7 @@ PreparedInput prepare_input(const std::string& path, const motion::MachineProfil
     std::vector<Trace> parts = split_layers(trace);
     std::vector<motion::Section> placed_sections;
     for (std::size_t li = 0; li < parts.size(); ++li) {
+        report(0.1 + 0.4 * static_cast<double>(li) / static_cast<double>(parts.size()), exact ? "paths and timing" : "ΣΛ reconstruction");
         Trace& part = parts[li];
         motion::Section section = sections[li];
         if (section.pause != motion::PauseKind::none && (li > 0 || section.pause == motion::PauseKind::pause)) {
@@ -367,11 +372,16 @@ PreparedInput prepare_input(const std::string& path, const motion::MachineProfil
         section.first_gesture = static_cast<std::uint32_t>(motion::pen_down_runs(in.trajectory));
         placed_sections.push_back(std::move(section));
         std::uint32_t top = 0;
-        for (Sample s : timed.samples) {
-            s.segment += segment_base;
-            s.t += t_base;
-            top = std::max(top, s.segment);
-            in.trajectory.samples.push_back(s);
+        for (const Sample& s : timed.samples) top = std::max(top, s.segment + segment_base);
+        if (in.trajectory.samples.empty() && segment_base == 0 && t_base == 0.0) {
+            in.trajectory = std::move(timed);  // the first layer: no copy
+        } else {
+            in.trajectory.samples.reserve(in.trajectory.samples.size() + timed.samples.size());
+            for (Sample s : timed.samples) {
+                s.segment += segment_base;
+                s.t += t_base;
+                in.trajectory.samples.push_back(s);
+            }
         }
         segment_base = top + 1;
         t_base = in.trajectory.end_time() + 1.0;
@@ -451,11 +461,14 @@ motion::MachineProfile adjusted_machine(const motion::MachineProfile& base, cons
 }
 
 CompiledInput compile_input(const std::string& path, const motion::MachineProfile& machine, motion::OutputFormat format,
-                            const LayoutFlags& layout, const GeometryFlags& geometry, double rate_hz, bool quiet) {
+                            const LayoutFlags& layout, const GeometryFlags& geometry, double rate_hz, bool quiet,
+                            const StageProgress& progress) {
     const motion::MachineProfile m = adjusted_machine(machine, geometry);
-    PreparedInput in = prepare_input(path, m, layout, geometry, rate_hz);
+    PreparedInput in = prepare_input(path, m, layout, geometry, rate_hz, progress);
     CompiledInput out;
-    out.program = motion::compile(in.trajectory, m, format, in.options, &out.report);
+    if (progress) progress(0.5, "program");
+    out.program = motion::compile(std::move(in.trajectory), m, format, in.options, &out.report);
+    if (progress) progress(0.85, "checking against the input");
     motion::ProgramReport& r = out.report;
     r.geometry = in.geometry;
     r.tolerance_mm = geometry.tolerance;

@@ -2,7 +2,9 @@
 // Shared by compile, plot, sample --machine and the motion bench: timed input from any drawing
 // format or a trajectory CSV, the page and geometry options every motion command accepts, and the
 // fidelity of the result against the input drawing.
+#include <functional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <CLI/CLI.hpp>
@@ -84,8 +86,11 @@ struct PreparedInput {
     std::vector<std::string> notes;           ///< layers skipped, colours in one layer, pen heights
     std::optional<motion::ProgramReport::Unoptimised> unoptimised;  ///< pen-downs and pen-up travel in file order
 };
+/// `progress` (optional) sees the fraction done and the stage.
+using StageProgress = std::function<void(double fraction, std::string_view stage)>;
+
 PreparedInput prepare_input(const std::string& path, const motion::MachineProfile& m, const LayoutFlags& layout,
-                            const GeometryFlags& geometry, double rate_hz);
+                            const GeometryFlags& geometry, double rate_hz, const StageProgress& progress = {});
 
 /// prepare_input → motion::compile → fidelity against the input, with warnings collected in the
 /// report (and printed to stderr unless `quiet`); --strict turns any warning into an InputError.
@@ -97,7 +102,8 @@ struct CompiledInput {
 motion::MachineProfile adjusted_machine(const motion::MachineProfile& m, const GeometryFlags& geometry);
 
 CompiledInput compile_input(const std::string& path, const motion::MachineProfile& m, motion::OutputFormat format,
-                            const LayoutFlags& layout, const GeometryFlags& geometry, double rate_hz, bool quiet = false);
+                            const LayoutFlags& layout, const GeometryFlags& geometry, double rate_hz, bool quiet = false,
+                            const StageProgress& progress = {});
 
 /// One line for the terminal: duration, pen-downs and pen-up travel (and before optimisation),
 /// layers, pens and pen changes.

@@ -59,15 +59,17 @@ void append_path_point(std::string& d, Vec2 q) {
 }
 
 /// Points closer than this (px) to the last one written are left out: a preview stays a few MB
-/// however many samples the drawing has (the last point of a line is always written).
+/// however many samples the drawing has (the last point of a line is always written). Drawings
+/// with more ink than kPreviewPoints such steps get a longer step.
 constexpr double kPreviewStepPx = 0.75;
+constexpr double kPreviewPoints = 400'000;
 
-std::string polyline(const std::vector<Vec2>& pts, const Mapping& m) {
+std::string polyline(const std::vector<Vec2>& pts, const Mapping& m, double step_px) {
     std::string d;
     Vec2 last{};
     for (std::size_t i = 0; i < pts.size(); ++i) {
         const Vec2 q = m.map(pts[i]);
-        if (!d.empty() && i + 1 < pts.size() && distance(q, last) < kPreviewStepPx) continue;
+        if (!d.empty() && i + 1 < pts.size() && distance(q, last) < step_px) continue;
         append_path_point(d, q);
         last = q;
     }
@@ -170,6 +172,17 @@ std::string render_svg(const Preview& input) {
     }
     draw_h = std::max(draw_h, 20.0);
     const Mapping m{lo, hi, margin, header + margin, scale};
+    // The step between written points: the pixel, or longer when the ink would need more points.
+    double ink_px = 0.0;
+    for (const auto& layer : preview.paths)
+        for (const auto& line : layer.polylines)
+            for (std::size_t i = 1; i < line.size(); ++i) ink_px += distance(line[i - 1], line[i]) * scale;
+    if (preview.speed_coloured) {
+        const auto& s = preview.speed_coloured->samples;
+        for (std::size_t i = 1; i < s.size(); ++i)
+            if (s[i].pen_down && s[i - 1].pen_down && s[i].segment == s[i - 1].segment) ink_px += distance(s[i - 1].position, s[i].position) * scale;
+    }
+    const double step_px = std::max(kPreviewStepPx, ink_px / kPreviewPoints);
     const bool has_plot = !preview.speed_plots.empty();
     const double plot_top = header + 2 * margin + draw_h;
     constexpr double plot_h = 200.0;
@@ -193,7 +206,7 @@ std::string render_svg(const Preview& input) {
                fmt(layer.opacity) + "\"" + (layer.dashed ? " stroke-dasharray=\"4 3\"" : "") + "><title>" +
                escape(layer.label) + "</title>\n";
         for (const auto& line : layer.polylines)
-            if (!line.empty()) svg += "<path d=\"" + polyline(line, m) + "\"/>\n";
+            if (!line.empty()) svg += "<path d=\"" + polyline(line, m, step_px) + "\"/>\n";
         svg += "</g>\n";
     }
     if (preview.speed_coloured) {
@@ -230,7 +243,7 @@ std::string render_svg(const Preview& input) {
             ++speeds;
             const Vec2 q = m.map(b.position);
             const bool run_ends = i + 1 == samples.size() || !samples[i + 1].pen_down || samples[i + 1].segment != b.segment;
-            if (!run_ends && distance(q, last) < kPreviewStepPx) continue;
+            if (!run_ends && distance(q, last) < step_px) continue;
             const double frac = vmax > 0 ? speed_sum / speeds / vmax : 0.0;
             const auto bin = std::clamp(static_cast<int>(std::lround(frac * (kBins - 1))), 0, kBins - 1);
             std::string& path = d[static_cast<std::size_t>(bin)];

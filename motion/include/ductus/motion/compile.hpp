@@ -89,6 +89,11 @@ struct MachineTimeline {
 Program compile(const Trajectory& input, const MachineProfile& m, OutputFormat format, const CompileOptions& o,
                 ProgramReport* report = nullptr);
 
+/// The same, freeing the input's samples as soon as they are laid out (big drawings: the
+/// trajectory and its placed copy are not held at once).
+Program compile(Trajectory&& input, const MachineProfile& m, OutputFormat format, const CompileOptions& o,
+                ProgramReport* report = nullptr);
+
 /// CPU time (this thread) of compile()'s two halves, for `ductus bench motion`.
 struct StageTimes {
     double prepare_s = 0.0;  ///< layout, guard, ordering, IK, time scaling, timeline

@@ -32,7 +32,7 @@ struct PathTimingOptions {
     /// Adaptive sampling: each stroke is sampled at samples_per_bell over its shortest bell, between
     /// min_rate_hz and rate_hz, so that long slow drawings do not take memory by the hour (the
     /// machine's emitters interpolate between samples; vertices are always exact samples).
-    double samples_per_bell = 50.0;
+    double samples_per_bell = 20.0;
     double min_rate_hz = 100.0;
     double min_bell_s = 0.01;         ///< shortest bell
     double pen_up_gap_s = 0.1;        ///< time between strokes on the trajectory's clock

@@ -3,6 +3,7 @@
 // executed motion follows the plan (DESIGN §6): duration ratio, speed-profile error e_v, shape error
 // (e_v after removing the uniform time scale) and path deviation.
 #include <cstddef>
+#include <functional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -19,6 +20,7 @@ struct DryRunOptions {
     double baud = 115200.0;      ///< serial line modelled between streamer and device (0 = instant)
     double timeout_s = 36000.0;  ///< virtual-time bound
     double grid_hz = 1000.0;     ///< comparison grid and log rate
+    std::function<void(double fraction)> progress;  ///< share of the program streamed (optional)
 };
 
 struct Fidelity {
