@@ -82,7 +82,7 @@ TEST_CASE("each gesture gets its own time scale unless --time-scale global", "[c
     }
 }
 
-TEST_CASE("--timing constant cruises at --speed with ramps, the axicli baseline", "[cli][speed]") {
+TEST_CASE("constant timing (--timing constant) cruises at --speed with ramps, the axicli baseline", "[cli][speed]") {
     TempDir dir;
     const std::string in = kSvg + "axidraw-hatch_fill_tests.svg";
     const std::string out = dir.file("c.gcode");
@@ -103,7 +103,7 @@ TEST_CASE("--timing constant cruises at --speed with ramps, the axicli baseline"
     CHECK_THAT(bad.err, Contains("--timing constant applies to --geometry exact"));
 }
 
-TEST_CASE("--travel-speed, --accel and pen heights in plotter terms", "[cli][speed][pen]") {
+TEST_CASE("travel speed, acceleration and pen heights in plotter terms", "[cli][speed][pen]") {
     TempDir dir;
     const std::string in = kSvg + "vpype-cmyk_file1.svg";
     const auto base = compile_json(in + " --machine axidraw -o " + dir.file("a.ebb"));
