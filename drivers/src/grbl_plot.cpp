@@ -476,8 +476,11 @@ PlotResult Session::run() {
 
 }  // namespace
 
-link::GrblStatus read_grbl_status(Transport& t, const Clock& clock, link::GrblStreamerOptions o, double poll_s) {
-    o.read_settings = false;
+namespace {
+
+/// A connection with no program lines: connects (and reads `$$` when asked), until the device is idle.
+GrblStreamer probe(Transport& t, const Clock& clock, link::GrblStreamerOptions o, bool settings, double poll_s) {
+    o.read_settings = settings;
     o.check_first = false;
     o.wait_for_welcome = o.wait_for_welcome || t.resets_on_open();
     GrblStreamer s({}, o, clock.now());
@@ -490,24 +493,19 @@ link::GrblStatus read_grbl_status(Transport& t, const Clock& clock, link::GrblSt
         s.take_events();
     }
     if (s.phase() == link::GrblPhase::Failed) throw WorkError(s.failure());
+    return s;
+}
+
+}  // namespace
+
+link::GrblStatus read_grbl_status(Transport& t, const Clock& clock, link::GrblStreamerOptions o, double poll_s) {
+    const GrblStreamer s = probe(t, clock, o, false, poll_s);
     if (!s.last_status()) throw WorkError("the device sent no status report");
     return *s.last_status();
 }
 
 link::GrblSettings read_grbl_settings(Transport& t, const Clock& clock, link::GrblStreamerOptions o, double poll_s) {
-    o.read_settings = true;
-    o.check_first = false;
-    o.wait_for_welcome = o.wait_for_welcome || t.resets_on_open();
-    GrblStreamer s({}, o, clock.now());
-    std::array<char, 4096> buf{};
-    while (!s.finished()) {
-        const std::string out = s.poll(clock.now());
-        if (!out.empty()) t.write(out);
-        const std::size_t n = t.read(buf, poll_s);
-        if (n) s.receive({buf.data(), n}, clock.now());
-        s.take_events();
-    }
-    if (s.phase() == link::GrblPhase::Failed) throw WorkError(s.failure());
+    const GrblStreamer s = probe(t, clock, o, true, poll_s);
     if (s.settings().empty()) throw WorkError("the device did not list its settings ($$)");
     return s.settings();
 }
