@@ -61,7 +61,12 @@ private:
 
     void handle(const link::GrblEvent& e) {
         using K = link::GrblEvent::Kind;
-        if (e.kind == K::Message && e.text != "Pgm End") warn("device: " + e.text);
+        // GRBL's check mode ($C) says "Enabled" and "Disabled": information, not a warning.
+        if (e.kind == K::Message && (e.text == "Enabled" || e.text == "Disabled")) {
+            if (hooks_.info) hooks_.info("device: check mode " + std::string(e.text == "Enabled" ? "on" : "off"));
+        } else if (e.kind == K::Message && e.text != "Pgm End") {
+            warn("device: " + e.text);
+        }
         if (e.kind == K::Error) {
             char buf[64];
             std::snprintf(buf, sizeof buf, "error:%d", e.code);
@@ -436,6 +441,15 @@ PlotResult Session::run() {
                 result_.settings = s.settings();
                 if (hooks_.check_settings && !s.settings().empty()) {
                     for (const auto& w : hooks_.check_settings(s.settings())) warn(w);
+                }
+                if (hooks_.refuse_settings && !s.settings().empty()) {
+                    if (std::string why = hooks_.refuse_settings(s.settings()); !why.empty()) {
+                        // Nothing of the program has gone out yet: stop here.
+                        s.stop();
+                        result_.failure = std::move(why);
+                        result_.aborted = true;
+                        break;
+                    }
                 }
             }
             if (s.alarms() == 0 && s.errors() > 0 && !job_.options.continue_on_error && !result_.aborted) {

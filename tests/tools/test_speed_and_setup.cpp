@@ -153,3 +153,30 @@ TEST_CASE("ductus pen, walk and motors set a machine up, inside its work area", 
     const auto arm = run_ductus("pen up --machine scara --port sim:arm", 30);
     CHECK(arm.exit_code == 2);
 }
+
+TEST_CASE("a steps/mm mismatch with the firmware refuses the plot before any line; --adopt-settings adopts it", "[cli][plot][settings][pty]") {
+    TempDir dir;
+    const std::string pty = dir.file("grbl.pty");
+    Child serve({DUCTUS_BINARY, "sim", "serve", "grbl", "--machine", "grbl-servo", "--speed", "max", "--link", pty},
+                dir.file("serve.out"), dir.file("serve.err"));
+    REQUIRE(wait_for([&] { return std::filesystem::exists(pty); }, 10));
+    // A profile like grbl-servo's but with 100 steps/mm where the firmware has 80.
+    nlohmann::json profile = motion::machine_to_json(motion::load_machine("grbl-servo"));
+    profile["name"] = "grbl-100";
+    for (auto& a : profile["actuators"]) a["steps_per_unit"] = 100;
+    const std::string machine = dir.file("grbl-100.json");
+    std::ofstream(machine) << profile.dump();
+    const std::string svg = dir.file("cmyk.svg");
+    std::filesystem::copy_file(kSvg + "vpype-cmyk_file1.svg", svg);
+    const auto r = run_ductus("plot " + svg + " --machine " + machine + " --port " + pty + " --layer cyan --json --no-progress", 60);
+    CHECK(r.exit_code == 1);
+    CHECK_THAT(r.err, Contains("$100=80 steps/mm but machine 'grbl-100' assumes 100") && Contains("0.8× smaller"));
+    CHECK(nlohmann::json::parse(r.out)["lines_sent"] == 0);
+    const auto adopted = run_ductus("plot " + svg + " --machine " + machine + " --port " + pty + " --layer cyan --adopt-settings --json --no-progress --journal " +
+                                        dir.file("j2"), 60);
+    INFO(adopted.err);
+    CHECK(adopted.exit_code == 0);
+    CHECK_THAT(adopted.err, Contains("$100/$101 steps/mm"));
+    serve.signal(SIGTERM);
+    REQUIRE(serve.wait(20) >= 0);
+}

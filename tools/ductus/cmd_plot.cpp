@@ -86,6 +86,25 @@ std::vector<std::string> settings_warnings(const motion::MachineProfile& m, cons
     return w;
 }
 
+/// Steps per mm ($100/$101/$102) that differ from the profile's: every position would be off by
+/// their ratio, so the plot is refused (or the firmware's are adopted with --adopt-settings).
+std::string steps_mismatch(const motion::MachineProfile& m, const link::GrblSettings& s) {
+    std::string out;
+    for (std::size_t i = 0; i < 2; ++i) {
+        const double want = m.actuators[i].steps_per_unit;
+        const auto it = s.find(100 + static_cast<int>(i));
+        if (want <= 0 || it == s.end() || std::abs(it->second - want) <= 1e-6 * want) continue;
+        char buf[320];
+        std::snprintf(buf, sizeof buf,
+                      "firmware $%zu=%g steps/mm but machine '%s' assumes %g for %s: the plot would come out %.3g× %s; write "
+                      "$%zu=%g to the firmware, or plot with --adopt-settings",
+                      100 + i, it->second, m.name.c_str(), want, m.actuators[i].name.c_str(), it->second / want,
+                      it->second > want ? "larger" : "smaller", 100 + i, want);
+        out += (out.empty() ? "" : "; ") + std::string(buf);
+    }
+    return out;
+}
+
 drivers::HoldChoice read_choice() {
     pollfd p{STDIN_FILENO, POLLIN, 0};
     if (::poll(&p, 1, 0) <= 0) return drivers::HoldChoice::pending;
@@ -255,7 +274,10 @@ void run_plot(const PlotOptions& o) {
         m.actuators[1].acceleration = get(121, m.actuators[1].acceleration);
         m.gcode.acceleration = std::min(m.actuators[0].acceleration, m.actuators[1].acceleration);
         m.gcode.junction_deviation = get(11, m.gcode.junction_deviation);
-        std::cerr << "ductus: adopted the firmware's limits ($110/$111 rate, $120/$121 acceleration, $11 junction deviation)\n";
+        m.actuators[0].steps_per_unit = get(100, m.actuators[0].steps_per_unit);
+        m.actuators[1].steps_per_unit = get(101, m.actuators[1].steps_per_unit);
+        std::cerr << "ductus: adopted the firmware's limits ($100/$101 steps/mm, $110/$111 rate, $120/$121 acceleration, $11 junction "
+                     "deviation)\n";
         program = load_plot_program(o.input, m, o.layout, o.geometry);
         journal_path = choose_journal(o, program);
     }
@@ -314,6 +336,8 @@ void run_plot(const PlotOptions& o) {
         };
     }
     if (!o.adopt_settings) hooks.check_settings = [&](const link::GrblSettings& s) { return settings_warnings(m, s); };
+    if (!o.adopt_settings) hooks.refuse_settings = [&](const link::GrblSettings& s) { return steps_mismatch(m, s); };
+    hooks.info = [&](const std::string& i) { std::cerr << "\nductus: " << i << "\n"; };
 
     drivers::JournalHeader header;
     header.protocol = program.protocol;

@@ -33,6 +33,11 @@ struct PlotHooks {
     std::function<void(const std::string&)> warn;
     /// `$$` as read at connect: return warnings (mismatch with the machine profile).
     std::function<std::vector<std::string>(const link::GrblSettings&)> check_settings;
+    /// `$$` as read at connect: a reason not to plot at all (steps/mm that would draw at the wrong
+    /// size), or "". Asked before any program line goes out.
+    std::function<std::string(const link::GrblSettings&)> refuse_settings;
+    /// Information from the device that is no warning (check mode entered or left).
+    std::function<void(const std::string&)> info;
     /// A program pause (pen change, layer pause, new sheet) began: show its prompt. `number` counts
     /// the pauses of the program from 1, of `total`.
     std::function<void(const PlotPause&, std::size_t number, std::size_t total)> on_pause;
