@@ -52,6 +52,12 @@ double block_duration(const FirmwareBlock& b) {
 
 }  // namespace
 
+double firmware_dwell_s(const GcodeSettings& g, double seconds) {
+    seconds = std::max(0.0, seconds);
+    if (!(g.dwell_step_s > 0.0)) return seconds + g.dwell_overhead_s;
+    return std::ceil(seconds / g.dwell_step_s - 1e-9) * g.dwell_step_s + g.dwell_overhead_s;
+}
+
 FirmwareLimits firmware_limits(const MachineProfile& m) {
     FirmwareLimits f;
     const double accel = m.gcode.acceleration > 0.0 ? m.gcode.acceleration

@@ -57,16 +57,31 @@ public:
     /// next dwell so that the program clock does not drift from the plan.
     /// `stop`: the plan stops here, so a dwell that rounds to nothing is still written (G4 P0
     /// makes the firmware come to rest).
+    /// The firmware's own dwell grid is kept (GcodeSettings::dwell_step_s: GRBL runs G4 in 50 ms
+    /// steps rounded up, plus about 1 ms): P is chosen so that what it runs is what was planned,
+    /// and the command lasts that.
     void dwell(CommandKind kind, double seconds, bool stop = false) {
         if (seconds <= 0.0 && !stop) return;
-        const double ms = std::max(0.0, std::round((seconds + dwell_carry_) * 1000.0));
-        dwell_carry_ += seconds - ms / 1000.0;
-        if (ms <= 0.0 && !stop) return;
+        const GcodeSettings& g = m_.gcode;
+        const double want = seconds + dwell_carry_;
+        double ms = 0.0;
+        if (g.dwell_step_s > 0.0) {
+            const double steps = std::max(0.0, std::ceil((want - g.dwell_overhead_s) / g.dwell_step_s - 1e-6));
+            ms = std::round(steps * g.dwell_step_s * 1000.0);
+        } else {
+            ms = std::max(0.0, std::round((want - g.dwell_overhead_s) * 1000.0));
+        }
+        if (ms <= 0.0 && !stop) {
+            dwell_carry_ = want;
+            return;
+        }
+        const double runs = firmware_dwell_s(g, ms / 1000.0);
+        dwell_carry_ = want - runs;
         std::string s = "G4 P";
         // GRBL reads P in seconds, Marlin in milliseconds.
         if (marlin_) put(s, ms, 0);
         else put(s, ms / 1000.0, 3);
-        line(kind, std::move(s), ms / 1000.0);
+        line(kind, std::move(s), runs);
     }
     void pen(bool down, double z_seconds, double settle) {
         pen_down = down;
@@ -75,7 +90,10 @@ public:
         if (p.kind == PenKind::z_axis) {
             // A zero dwell makes the firmware finish the XY move first: otherwise it blends the
             // corner and the pen touches down (or lifts) while still moving sideways.
-            if (!p_.commands.empty() && p_.commands.back().kind != CommandKind::setup) line(kind, "G4 P0", 0.0);
+            if (!p_.commands.empty() && p_.commands.back().kind != CommandKind::setup) {
+                line(kind, "G4 P0", m_.gcode.dwell_overhead_s);
+                settle -= m_.gcode.dwell_overhead_s;  // the timeline's pen phase holds it (build_timeline)
+            }
             std::string s = "G1 Z";
             put(s, down ? p.down : p.up, 3);
             s += " F";

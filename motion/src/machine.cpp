@@ -156,6 +156,11 @@ MachineProfile machine_from_json(const json& j, std::string_view source) {
                                    {"setpoints", Dialect::setpoints}},
                                   Dialect::grbl, true);
     m.home = r.point("home", m.home);
+    if (m.dialect == Dialect::grbl) {
+        // GRBL 1.1 on a 16 MHz AVR (measured, DESIGN §7): G4 in 50 ms steps rounded up, plus ≈ 1 ms.
+        m.gcode.dwell_step_s = 0.05;
+        m.gcode.dwell_overhead_s = 0.001;
+    }
     if (r.find("format")) {
         const json& f = j.at("format");
         if (f != "ductus-machine") fail(source, "format", "must be \"ductus-machine\" when present");
@@ -251,6 +256,8 @@ MachineProfile machine_from_json(const json& j, std::string_view source) {
         m.gcode.max_segment = gr.number("max_segment", m.gcode.max_segment);
         m.gcode.speed_tolerance = gr.number("speed_tolerance", m.gcode.speed_tolerance);
         m.gcode.min_segment_s = gr.number("min_segment_s", m.gcode.min_segment_s);
+        m.gcode.dwell_step_s = gr.number("dwell_step_s", m.gcode.dwell_step_s);
+        m.gcode.dwell_overhead_s = gr.number("dwell_overhead_s", m.gcode.dwell_overhead_s);
         gr.finish();
     }
     if (const json* e = r.find("ebb")) {
@@ -356,6 +363,8 @@ void validate(const MachineProfile& m, std::string_view source) {
         positive(source, "gcode.max_segment", m.gcode.max_segment);
         positive(source, "gcode.speed_tolerance", m.gcode.speed_tolerance);
         non_negative(source, "gcode.min_segment_s", m.gcode.min_segment_s);
+        non_negative(source, "gcode.dwell_step_s", m.gcode.dwell_step_s);
+        non_negative(source, "gcode.dwell_overhead_s", m.gcode.dwell_overhead_s);
         if (m.gcode.planner_blocks < 1) fail(source, "gcode.planner_blocks", "must be ≥ 1");
     }
     if (m.dialect == Dialect::ebb) {
@@ -436,7 +445,8 @@ json machine_to_json(const MachineProfile& m) {
     j["gcode"] = {{"junction_deviation", m.gcode.junction_deviation}, {"chord_tolerance", m.gcode.chord_tolerance},
                   {"acceleration", m.gcode.acceleration}, {"planner_blocks", m.gcode.planner_blocks},
                   {"max_segment", m.gcode.max_segment}, {"speed_tolerance", m.gcode.speed_tolerance},
-                  {"min_segment_s", m.gcode.min_segment_s}};
+                  {"min_segment_s", m.gcode.min_segment_s}, {"dwell_step_s", m.gcode.dwell_step_s},
+                  {"dwell_overhead_s", m.gcode.dwell_overhead_s}};
     j["ebb"] = {{"microstepping", m.ebb.microstepping}, {"min_move_ms", m.ebb.min_move_ms},
                 {"max_move_ms", m.ebb.max_move_ms}, {"chord_tolerance", m.ebb.chord_tolerance}};
     j["setpoints"] = {{"rate_hz", m.setpoints.rate_hz}};

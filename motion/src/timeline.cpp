@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "ductus/motion/firmware_model.hpp"
 #include "ductus/motion/kinematics.hpp"
 #include "ductus/planner/errors.hpp"
 
@@ -171,7 +172,7 @@ Timing timing_for(const MachineProfile& m, OutputFormat f) {
     switch (f) {
         case OutputFormat::ebb: return {1e-3, m.ebb.min_move_ms * 1e-3};
         case OutputFormat::setpoints: return {1.0 / m.setpoints.rate_hz, 0.0};
-        default: return {};
+        default: return {0.0, 0.0, &m.gcode};
     }
 }
 
@@ -264,7 +265,10 @@ Timeline build_timeline(const Trajectory& input, const MachineProfile& m, const 
         p.section = section;
         // Machines power on with the pen raised: the first lift is planned as no Z motion.
         p.z_time = tl.phases.empty() ? 0.0 : z_time;
-        p.duration = quantise(p.z_time + (kind == PhaseKind::pen_up ? m.pen.lift_s : m.pen.lower_s), quantum);
+        const double settle = kind == PhaseKind::pen_up ? m.pen.lift_s : m.pen.lower_s;
+        // A Z move is preceded by a G4 P0 (the emitter's, so the XY move ends first): its overhead too.
+        const double sync = timing.dwells && p.z_time > 0.0 ? timing.dwells->dwell_overhead_s : 0.0;
+        p.duration = quantise(sync + p.z_time + (timing.dwells ? firmware_dwell_s(*timing.dwells, settle) : settle), quantum);
         push(p);
     };
     auto travel = [&](Vec2 to, std::uint32_t g) {
@@ -304,7 +308,7 @@ Timeline build_timeline(const Trajectory& input, const MachineProfile& m, const 
                 p.from = p.to = at;
                 p.gesture = g;
                 p.section = section;
-                p.duration = quantise(sec.delay_s, quantum);
+                p.duration = quantise(timing.dwells ? firmware_dwell_s(*timing.dwells, sec.delay_s) : sec.delay_s, quantum);
                 push(p);
             }
         }

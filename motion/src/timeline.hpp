@@ -58,6 +58,7 @@ struct Timeline {
 struct Timing {
     double quantum = 0.0;       ///< every phase lasts a whole number of quanta (EBB 1 ms, set-points 1/rate)
     double min_motion = 0.0;    ///< shortest non-empty travel or draw phase (EBB: the minimum SM duration)
+    const GcodeSettings* dwells = nullptr;  ///< G-code: settle times and delays as the firmware runs them
 };
 Timing timing_for(const MachineProfile& m, OutputFormat f);
 /// `release`: the input may be freed once it is laid out (it is the same object as `input`).

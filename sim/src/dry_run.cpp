@@ -163,8 +163,9 @@ std::vector<Piece> gcode_pieces(std::string_view text, const motion::MachineProf
         if (l.spindle_on) spindle_on = *l.spindle_on;
         if (l.motion_mode) motion = *l.motion_mode;
         if (l.dwell) {
-            pieces.push_back({t, t + l.dwell_s, {x, y}, {x, y}, pen(), false, {}});
-            t += l.dwell_s;
+            const double d = motion::firmware_dwell_s(m.gcode, l.dwell_s);  // as the firmware runs it
+            pieces.push_back({t, t + d, {x, y}, {x, y}, pen(), false, {}});
+            t += d;
             continue;
         }
         if (!l.has_axis()) continue;

@@ -14,6 +14,8 @@ SimGrblOptions grbl_options_for(const motion::MachineProfile& m) {
         if (a.steps_per_unit > 0.0) s[100 + i] = a.steps_per_unit;
     }
     s[11] = m.gcode.junction_deviation;
+    o.dwell_step_s = m.gcode.dwell_step_s;
+    o.dwell_overhead_s = m.gcode.dwell_overhead_s;
     s[130] = m.work_area.width();
     s[131] = m.work_area.height();
     o.envelope_min = {m.work_area.min.x, m.work_area.min.y, -s[132]};

@@ -356,7 +356,11 @@ bool SimGrbl::run_ops() {
                 spindle_speed_ = op.spindle_speed;
                 break;
             case OpKind::Dwell:
-                if (dwell_until_ < 0.0) dwell_until_ = now_ + op.seconds;
+                if (dwell_until_ < 0.0) {
+                    const double s = std::max(0.0, op.seconds);
+                    const double q = options_.dwell_step_s;
+                    dwell_until_ = now_ + (q > 0.0 ? std::ceil(s / q - 1e-9) * q : s) + options_.dwell_overhead_s;
+                }
                 if (now_ < dwell_until_ - 1e-12) return false;
                 dwell_until_ = -1.0;
                 break;

@@ -110,7 +110,8 @@ TEST_CASE("G-code parses back into a path within the chord tolerance, with exact
                 REQUIRE(pl.f.has);
                 block({pos[0], pos[1], pl.z.value}, pl.f.value);
             }
-            if (pl.code == "G4") dwell_seconds += m.dialect == Dialect::marlin ? pl.p.value / 1000.0 : pl.p.value;
+            // Dwells as the firmware runs them (GRBL: 50 ms steps rounded up, plus ≈ 1 ms).
+            if (pl.code == "G4") dwell_seconds += firmware_dwell_s(m.gcode, m.dialect == Dialect::marlin ? pl.p.value / 1000.0 : pl.p.value);
             if ((pl.code == "G0" || pl.code == "G1") && (pl.x.has || pl.y.has)) {
                 const Vec2 to{pl.x.has ? pl.x.value : at.x, pl.y.has ? pl.y.value : at.y};
                 if (pl.code == "G0") block({to.x, to.y, pos[2]}, 1e300);

@@ -4,6 +4,7 @@
 #include <numbers>
 
 #include "ductus/motion/compile.hpp"
+#include "ductus/motion/firmware_model.hpp"
 #include "motion_test_support.hpp"
 
 using namespace ductus;
@@ -117,6 +118,8 @@ TEST_CASE("pen lift and lower take their settle times", "[motion][layout]") {
         if (c.kind == CommandKind::pen_down) down += c.duration_s;
         if (c.kind == CommandKind::pen_up) up += c.duration_s;
     }
-    CHECK(down == Approx(m.pen.lower_s));
-    CHECK(up == Approx(2 * m.pen.lift_s));  // once at the start, once after the gesture
+    // As GRBL runs G4: in 50 ms steps rounded up, plus its ≈ 1 ms (the profile's dwell settings).
+    CHECK(down == Approx(firmware_dwell_s(m.gcode, m.pen.lower_s)));
+    CHECK(up == Approx(2 * firmware_dwell_s(m.gcode, m.pen.lift_s)));  // once at the start, once after the gesture
+    CHECK(firmware_dwell_s(m.gcode, m.pen.lower_s) == Approx(0.151));
 }

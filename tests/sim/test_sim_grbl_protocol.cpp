@@ -351,3 +351,19 @@ TEST_CASE("SimGrbl: a soft reset at an M0 clears the pause and what was buffered
     grbl.run_until_idle(5.0);
     CHECK(grbl.machine_position()[0] == Approx(10.0));
 }
+
+TEST_CASE("SimGrbl runs G4 as GRBL 1.1 on a 16 MHz AVR does: 50 ms steps rounded up, plus 1 ms", "[sim][grbl]") {
+    // Measured on the stock firmware (DESIGN §7): P0.001, P0.023, P0.050 → 51 ms; P0.051 → 101 ms; P0.150 → 151 ms.
+    for (const auto& [p, ms] : std::vector<std::pair<std::string, double>>{
+             {"0.001", 51.0}, {"0.023", 51.0}, {"0.050", 51.0}, {"0.051", 101.0}, {"0.150", 151.0}}) {
+        INFO("G4 P" << p);
+        SimGrbl grbl(fast_options());
+        Loopback link(grbl);
+        link.read_line(1.0);
+        link.write("G4 P" + p + "\n");
+        const double sent = link.now();
+        CHECK(link.read_line(1.0) == "ok");
+        // The answer comes once the dwell is over (the line's own time on the wire aside).
+        CHECK((link.now() - sent) * 1000.0 == Approx(ms).margin(1.5));
+    }
+}

@@ -56,7 +56,7 @@ void estimate_gcode_times(PlotProgram& p, const motion::MachineProfile& m) {
         }
         if (const auto g4 = c.find("G4P"); g4 != std::string::npos) {
             flush(i);
-            t += std::atof(c.c_str() + g4 + 3);
+            t += motion::firmware_dwell_s(m.gcode, std::atof(c.c_str() + g4 + 3));
         }
         st = next;
     }

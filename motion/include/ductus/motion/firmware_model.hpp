@@ -9,6 +9,8 @@
 #include <cstddef>
 #include <span>
 
+#include "ductus/motion/machine.hpp"
+
 namespace ductus::motion {
 
 struct MachineProfile;
@@ -23,6 +25,9 @@ struct FirmwareLimits {
 /// The limits a G-code machine profile gives its firmware (x, y from the actuators and the G-code
 /// acceleration; z from the Z pen's feed and acceleration).
 FirmwareLimits firmware_limits(const MachineProfile& m);
+
+/// How long the firmware runs `G4 P<seconds>` (GcodeSettings::dwell_step_s, dwell_overhead_s).
+double firmware_dwell_s(const GcodeSettings& g, double seconds);
 
 struct FirmwareBlock {
     std::array<double, 3> unit{};  ///< direction

@@ -95,6 +95,10 @@ struct GcodeSettings {
     double max_segment = 5.0;          ///< mm, upper bound on one G1 (keeps the look-ahead fed)
     double speed_tolerance = 0.1;      ///< largest planned speed change within one G1, relative to its feed
     double min_segment_s = 0.005;      ///< G1s shorter in time are not split for speed (the link must keep up)
+    /// How the firmware runs G4 P: in steps of dwell_step_s, rounded up, plus dwell_overhead_s
+    /// (GRBL 1.1 on a 16 MHz AVR: 50 ms steps, ≈ 1 ms; 0 for firmware that dwells exactly).
+    double dwell_step_s = 0.0;
+    double dwell_overhead_s = 0.0;
     friend bool operator==(const GcodeSettings&, const GcodeSettings&) = default;
 };
 

@@ -48,6 +48,10 @@ struct SimGrblOptions {
     double log_rate_hz = 1000.0;
     double reset_delay_s = 0.5;    ///< welcome line this long after a reset while moving
     double line_time_s = 0.0;      ///< parsing/planning time per line (an AVR needs ~1-2 ms)
+    /// G4 runs in steps of this, rounded up (GRBL's DWELL_TIME_STEP, 50 ms), plus the overhead
+    /// (≈ 1 ms measured on a 16 MHz AVR); 0, 0 dwell exactly.
+    double dwell_step_s = 0.05;
+    double dwell_overhead_s = 0.001;
     std::size_t rx_buffer_size = 128;
 };
 
