@@ -18,6 +18,7 @@
 #include "ductus/planner/path_order.hpp"
 #include "support/child_process.hpp"
 #include "support/plot_decode.hpp"
+#include "support/cli_json.hpp"
 #include "support/run_command.hpp"
 
 using namespace ductus;
@@ -29,13 +30,6 @@ namespace {
 
 const std::string kSvg = std::string(DUCTUS_SHARED_DATA_DIR) + "/svg/";
 const std::string kCmyk = kSvg + "vpype-cmyk_file1.svg";  // layers cyan, magenta, yellow, black
-
-nlohmann::json compile_json(const std::string& args) {
-    const auto r = run_ductus("compile " + args + " --json");
-    INFO(r.err);
-    REQUIRE(r.exit_code == 0);
-    return nlohmann::json::parse(r.out);
-}
 
 /// The program's text cut at its M0 lines.
 std::vector<std::string> split_at_m0(const std::string& gcode) {

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "support/plot_decode.hpp"
+#include "support/cli_json.hpp"
 #include "support/run_command.hpp"
 
 using namespace ductus;
@@ -36,13 +37,6 @@ void check_within(const Polylines& plotted, const Polylines& drawn, double tol, 
     const double missed = directed_distance(drawn, plotted);
     CHECK(out <= tol);
     CHECK(missed <= tol);
-}
-
-nlohmann::json compile_json(const std::string& args) {
-    const auto r = run_ductus("compile " + args + " --json");
-    INFO(r.err);
-    REQUIRE(r.exit_code == 0);
-    return nlohmann::json::parse(r.out);
 }
 
 }  // namespace

@@ -15,6 +15,7 @@
 #include "ductus/motion/machine.hpp"
 #include "support/child_process.hpp"
 #include "support/plot_decode.hpp"
+#include "support/cli_json.hpp"
 #include "support/run_command.hpp"
 
 using namespace ductus;
@@ -25,13 +26,6 @@ using Catch::Matchers::Contains;
 namespace {
 
 const std::string kSvg = std::string(DUCTUS_SHARED_DATA_DIR) + "/svg/";
-
-nlohmann::json compile_json(const std::string& args) {
-    const auto r = run_ductus("compile " + args + " --json");
-    INFO(r.err);
-    REQUIRE(r.exit_code == 0);
-    return nlohmann::json::parse(r.out);
-}
 
 /// Largest F of the G1 lines while the pen is down (M3 S1000 lowers it on grbl-servo).
 double max_draw_feed(const std::string& gcode) {

@@ -323,6 +323,7 @@ PreparedInput prepare_input(const std::string& path, const motion::MachineProfil
     PathOptimiseStats total;
     Vec2 at = home, at_before = home;
     std::uint32_t segment_base = 0;
+    std::size_t runs = 0;  // pen-down runs appended so far: where each section starts
     double t_base = 0.0;
     std::vector<Trace> parts = split_layers(trace);
     std::vector<motion::Section> placed_sections;
@@ -369,7 +370,8 @@ PreparedInput prepare_input(const std::string& path, const motion::MachineProfil
             timed = sample_plan(reconstruct(part, ro_sigma).plan, rate_hz);
         }
         if (!part.strokes.empty()) at = part.strokes.back().points.back().position;
-        section.first_gesture = static_cast<std::uint32_t>(motion::pen_down_runs(in.trajectory));
+        section.first_gesture = static_cast<std::uint32_t>(runs);
+        runs += motion::pen_down_runs(timed);
         placed_sections.push_back(std::move(section));
         std::uint32_t top = 0;
         for (const Sample& s : timed.samples) top = std::max(top, s.segment + segment_base);
@@ -391,7 +393,6 @@ PreparedInput prepare_input(const std::string& path, const motion::MachineProfil
     if (copies < 1 || copies > 1000) throw InputError("--copies must be 1…1000");
     if (copies > 1) {
         // The whole drawing again on a new sheet: a pause (or --copy-delay) before each copy.
-        const std::size_t runs = motion::pen_down_runs(in.trajectory);
         const std::size_t samples = in.trajectory.samples.size();
         const std::size_t per_copy = placed_sections.size();
         const motion::Pen& first_pen = pens.pens[placed_sections.front().pen];
