@@ -42,9 +42,13 @@ double peak_speed(const FirmwareBlock& b) {
     return std::sqrt(std::max({0.5 * (2.0 * a * b.length + v0 * v0 + v1 * v1), v0 * v0, v1 * v1}));
 }
 
+/// The whole block below the step-rate floor: the firmware runs it at the floor.
+bool floored(const FirmwareBlock& b, double peak) { return b.min_speed > 0.0 && peak <= b.min_speed; }
+
 double block_duration(const FirmwareBlock& b) {
     const double v0 = b.entry_speed, v1 = b.exit_speed, a = b.acceleration;
     const double peak = peak_speed(b);
+    if (floored(b, peak)) return b.length / b.min_speed;
     const double up = (peak * peak - v0 * v0) / (2.0 * a), down = (peak * peak - v1 * v1) / (2.0 * a);
     const double cruise = std::max(0.0, b.length - up - down);
     return (peak - v0) / a + (peak - v1) / a + (peak > 0.0 ? cruise / peak : 0.0);
@@ -52,10 +56,21 @@ double block_duration(const FirmwareBlock& b) {
 
 }  // namespace
 
-double firmware_dwell_s(const GcodeSettings& g, double seconds) {
+double firmware_dwell_s(const GcodeSettings& g, double seconds, bool first_since_motion) {
     seconds = std::max(0.0, seconds);
-    if (!(g.dwell_step_s > 0.0)) return seconds + g.dwell_overhead_s;
-    return std::ceil(seconds / g.dwell_step_s - 1e-9) * g.dwell_step_s + g.dwell_overhead_s;
+    const double fixed = g.dwell_overhead_s + (first_since_motion ? g.start_latency_s : 0.0);
+    if (!(g.dwell_step_s > 0.0)) return seconds + fixed;
+    return std::ceil(seconds / g.dwell_step_s - 1e-9) * g.dwell_step_s + fixed;
+}
+
+double firmware_floor_speed(const FirmwareLimits& lim, const Axes& unit) {
+    if (!(lim.min_step_rate > 0.0)) return 0.0;
+    double busiest = 0.0;  // steps per mm along the path on the busiest axis
+    for (std::size_t i = 0; i < 3; ++i) {
+        if (std::abs(unit[i]) > 1e-12 && !(lim.steps_per_mm[i] > 0.0)) return 0.0;
+        busiest = std::max(busiest, std::abs(unit[i]) * lim.steps_per_mm[i]);
+    }
+    return busiest > 0.0 ? lim.min_step_rate / busiest : 0.0;
 }
 
 FirmwareLimits firmware_limits(const MachineProfile& m) {
@@ -68,6 +83,7 @@ FirmwareLimits firmware_limits(const MachineProfile& m) {
     f.lookahead_blocks = static_cast<std::size_t>(std::max(1, m.gcode.planner_blocks));
     if (m.kinematics.kind == KinematicsKind::cartesian)
         f.steps_per_mm = {m.actuators[0].steps_per_unit, m.actuators[1].steps_per_unit, 0.0};
+    f.min_step_rate = m.gcode.min_step_rate;
     return f;
 }
 
@@ -81,14 +97,20 @@ FirmwareBlock firmware_block(const Axes& from, const Axes& to, const FirmwareLim
         length2 += d[i] * d[i];
     }
     b.length = std::sqrt(length2);
-    if (b.length > 0.0)
+    if (b.length > 0.0) {
         for (std::size_t i = 0; i < 3; ++i) b.unit[i] = d[i] / b.length;
+        b.min_speed = firmware_floor_speed(lim, b.unit);
+    }
     return b;
 }
 
 double FirmwareBlock::distance_at(double t, double* speed) const {
     const double a = acceleration, v0 = entry_speed, v1 = exit_speed;
     const double peak = peak_speed(*this);
+    if (floored(*this, peak)) {
+        if (speed) *speed = min_speed;
+        return std::clamp(min_speed * t, 0.0, length);
+    }
     const double t_up = (peak - v0) / a, t_down = (peak - v1) / a;
     const double up = (peak * peak - v0 * v0) / (2.0 * a);
     const double cruise_s = std::max(0.0, duration - t_up - t_down);
@@ -151,7 +173,8 @@ void plan_firmware_run(std::span<FirmwareBlock> run, const FirmwareLimits& lim) 
 }
 
 double match_firmware_feeds(std::span<FirmwareBlock> run, const FirmwareLimits& lim, double min_feed, double max_boost) {
-    for (FirmwareBlock& b : run) b.feed = std::max(min_feed, std::min(b.length / b.target_s, limit_along(lim.max_rate, b.unit)));
+    for (FirmwareBlock& b : run)
+        b.feed = std::max({min_feed, b.min_speed, std::min(b.length / b.target_s, limit_along(lim.max_rate, b.unit))});
     // D = L/F + (time lost below F): each round solves for F with the loss of the last one. A
     // few rounds get the feeds within a fraction of a percent; more do not improve the executed
     // profile measurably (bench sim) but cost emitter speed.
@@ -166,7 +189,8 @@ double match_firmware_feeds(std::span<FirmwareBlock> run, const FirmwareLimits& 
                 const double lost = b.duration - b.length / b.nominal_speed;
                 const double room = aim[k] - lost;
                 const double wanted = room > 0.1 * aim[k] ? b.length / room : b.feed * b.duration / aim[k];
-                const double feed = std::clamp(wanted, min_feed, std::max(min_feed, cap));
+                const double lowest = std::max(min_feed, b.min_speed);
+                const double feed = std::clamp(wanted, lowest, std::max(lowest, cap));
                 worst = std::max(worst, std::abs(feed - b.feed) / b.feed);
                 b.feed = feed;
             }

@@ -54,29 +54,37 @@ public:
         p_.commands.push_back(std::move(c));
     }
     /// G4 for `seconds`, in the firmware's whole milliseconds; the rounding is carried into the
-    /// next dwell so that the program clock does not drift from the plan.
+    /// next dwell or run so that the program clock does not drift from the plan.
     /// `stop`: the plan stops here, so a dwell that rounds to nothing is still written (G4 P0
     /// makes the firmware come to rest).
     /// The firmware's own dwell grid is kept (GcodeSettings::dwell_step_s: GRBL runs G4 in 50 ms
-    /// steps rounded up, plus about 1 ms): P is chosen so that what it runs is what was planned,
-    /// and the command lasts that.
+    /// steps rounded up, plus about 1 ms, and starts moving again some 12 ms later): P is chosen
+    /// so that what it runs is what was planned, to the nearest step, and the command lasts that.
+    /// A pen's settle time is never cut short by time owed from before.
     void dwell(CommandKind kind, double seconds, bool stop = false) {
         if (seconds <= 0.0 && !stop) return;
         const GcodeSettings& g = m_.gcode;
-        const double want = seconds + dwell_carry_;
+        // A pen's settle time comes from the timeline, on the firmware's grid: its P is the one
+        // planned, never shorter for time owed from before (that stays for the next run).
+        const bool pen_settle = kind == CommandKind::pen_down || kind == CommandKind::pen_up;
+        const double want = seconds + (pen_settle ? 0.0 : dwell_carry_);
+        const double fixed = g.dwell_overhead_s + (moved_since_dwell_ || pen_settle ? g.start_latency_s : 0.0);
         double ms = 0.0;
         if (g.dwell_step_s > 0.0) {
-            const double steps = std::max(0.0, std::ceil((want - g.dwell_overhead_s) / g.dwell_step_s - 1e-6));
+            const double exact = (want - fixed) / g.dwell_step_s;
+            const double steps = std::max(0.0, pen_settle ? std::ceil(exact - 1e-6) : std::round(exact));
             ms = std::round(steps * g.dwell_step_s * 1000.0);
         } else {
-            ms = std::max(0.0, std::round((want - g.dwell_overhead_s) * 1000.0));
+            ms = std::max(0.0, std::round((want - fixed) * 1000.0));
         }
         if (ms <= 0.0 && !stop) {
-            dwell_carry_ = want;
+            dwell_carry_ = pen_settle ? dwell_carry_ + want : want;
             return;
         }
-        const double runs = firmware_dwell_s(g, ms / 1000.0);
-        dwell_carry_ = want - runs;
+        // Dwells in a row pay the start latency once (firmware_dwell_s).
+        const double runs = firmware_dwell_s(g, ms / 1000.0, moved_since_dwell_);
+        moved_since_dwell_ = false;
+        dwell_carry_ = pen_settle ? dwell_carry_ + want - runs : want - runs;
         std::string s = "G4 P";
         // GRBL reads P in seconds, Marlin in milliseconds.
         if (marlin_) put(s, ms, 0);
@@ -91,14 +99,17 @@ public:
             // A zero dwell makes the firmware finish the XY move first: otherwise it blends the
             // corner and the pen touches down (or lifts) while still moving sideways.
             if (!p_.commands.empty() && p_.commands.back().kind != CommandKind::setup) {
-                line(kind, "G4 P0", m_.gcode.dwell_overhead_s);
-                settle -= m_.gcode.dwell_overhead_s;  // the timeline's pen phase holds it (build_timeline)
+                const double sync = firmware_dwell_s(m_.gcode, 0.0, moved_since_dwell_);
+                moved_since_dwell_ = false;
+                line(kind, "G4 P0", sync);
+                settle -= sync;  // the timeline's pen phase holds it (build_timeline)
             }
             std::string s = "G1 Z";
             put(s, down ? p.down : p.up, 3);
             s += " F";
             put(s, p.z_feed, 1);
             line(kind, std::move(s), z_seconds, p.z_feed);
+            moved_since_dwell_ = true;
         } else if (down) {
             std::string s = "M3 S";
             put(s, p.down, 0);
@@ -125,6 +136,7 @@ public:
     /// "G1 X… Y… F…" (feed in mm/min) lasting `duration` on the program clock.
     void g1(CommandKind kind, Vec2 to, double feed_mm_min, double duration) {
         at = to;
+        if (duration > 0.0) moved_since_dwell_ = true;
         std::string s = "G1 X";
         put(s, to.x, 3);
         s += " Y";
@@ -146,17 +158,67 @@ public:
         return c;
     }
     /// One G1 to `to` lasting `seconds` on the plan at the cruise feed `feed` (mm/s) the firmware
-    /// needs to take that long; below the firmware's minimum feed, the rest of the time is a dwell.
-    /// `moved_mm`: the length the firmware moves (whole steps), if known.
-    void feed_move(Vec2 to, double length, double seconds, double feed, double moved_mm = -1.0) {
-        double feed_mm_min = round_to(feed * 60.0, 0.01);
-        double duration = seconds;
-        if (feed_mm_min < kMinFeed) {
-            feed_mm_min = kMinFeed;
-            duration = (moved_mm >= 0.0 ? moved_mm : length) / (feed_mm_min / 60.0);
+    /// needs to take that long.
+    void feed_move(Vec2 to, double seconds, double feed) {
+        g1(CommandKind::draw, to, std::max(kMinFeed, round_to(feed * 60.0, 0.01)), seconds);
+    }
+    /// A chord slower than the firmware moves (its step-rate floor or minimum feed, `floor_feed`
+    /// mm/s, over the `moved_mm` it steps): a dwell for as long as the plan lingers, then one G1
+    /// at or above the floor for the rest, so that both end when the plan does. The dwell comes
+    /// first where the plan speeds up (an onset), after the G1 where it slows down (a tail).
+    /// Returns how far the program's clock is then from the plan (only when even P0 is too long).
+    double creep(Vec2 to, double seconds, double moved_mm, double floor_feed, bool dwell_first) {
+        const GcodeSettings& g = m_.gcode;
+        const double total = seconds + take_dwell_carry();
+        const double at_floor = moved_mm / floor_feed;  // the longest the G1 can take
+        // The G1 takes at least what the firmware needs to start and stop over it (or the axes'
+        // rate allow): the dwell is the rest, on the firmware's grid.
+        const double accel = m_.gcode.acceleration > 0.0 ? m_.gcode.acceleration
+                                                         : std::min(m_.actuators[0].acceleration, m_.actuators[1].acceleration);
+        const double fastest = std::min(m_.actuators[0].velocity, m_.actuators[1].velocity);
+        const double shortest = std::min(at_floor, std::max(2.0 * std::sqrt(moved_mm / accel), moved_mm / fastest));
+        double dwell_ms = 0.0, runs = 0.0, move_s = at_floor;
+        bool with_dwell = false;
+        double best = std::abs(total - at_floor);  // no dwell: the G1 at the floor
+        // The dwell pays the start latency unless it follows another with no motion between.
+        const bool pays = !dwell_first || moved_since_dwell_;
+        const double latency = pays ? g.start_latency_s : 0.0;
+        const double slack = total - at_floor - g.dwell_overhead_s - latency;
+        if (slack > -g.dwell_step_s) {
+            const double step = g.dwell_step_s > 0.0 ? g.dwell_step_s : 0.001;
+            const double first = std::max(0.0, std::ceil(slack / step - 1e-9));
+            // The shortest dwell that leaves the G1 no longer than at the floor, or one step less.
+            for (const double steps : {first, first - 1.0}) {
+                if (steps < 0.0) continue;
+                const double ms = std::round(steps * step * 1000.0);
+                const double r = firmware_dwell_s(g, ms / 1000.0, pays);
+                const double m = std::clamp(total - r, shortest, at_floor);
+                if (std::abs(total - r - m) < best - 1e-9) {
+                    best = std::abs(total - r - m);
+                    dwell_ms = ms;
+                    runs = r;
+                    move_s = m;
+                    with_dwell = true;
+                }
+            }
         }
-        g1(CommandKind::draw, to, feed_mm_min, duration);
-        if (seconds > duration) dwell(CommandKind::draw, seconds - duration);
+        // Feeds are written in 0.01 mm/min, rounded up so the floor holds.
+        const double feed_mm_min = std::max(kMinFeed, std::ceil(moved_mm / move_s * 6000.0 - 1e-6) / 100.0);
+        const double f = feed_mm_min / 60.0;  // from rest to rest: a trapezoid, or a triangle
+        move_s = moved_mm >= f * f / accel ? moved_mm / f + f / accel : 2.0 * std::sqrt(moved_mm / accel);
+        auto write_dwell = [&] {
+            if (!with_dwell) return;
+            std::string s = "G4 P";
+            if (marlin_) put(s, dwell_ms, 0);
+            else put(s, dwell_ms / 1000.0, 3);
+            line(CommandKind::draw, std::move(s), runs);
+            moved_since_dwell_ = false;
+        };
+        if (dwell_first) write_dwell();
+        g1(CommandKind::draw, to, feed_mm_min, move_s);
+        if (!dwell_first) write_dwell();
+        dwell_carry_ = total - runs - move_s;
+        return std::abs(dwell_carry_);
     }
 
 private:
@@ -164,6 +226,7 @@ private:
     Program& p_;
     bool marlin_;
     double dwell_carry_ = 0.0;  ///< planned dwell time not yet written (s)
+    bool moved_since_dwell_ = true;  ///< the next G4 pays the firmware's start latency
 };
 
 struct Segment {
@@ -201,10 +264,12 @@ struct Piece {
     Vec2 from, to;
     double length;
     double seconds;
+    bool speeding_up = false;  ///< the plan is faster at the end than at the start
 };
 
-/// Writes the pieces: each run of G1s between stops (pauses, and chords slower than the firmware's
-/// minimum feed, which end in a dwell) gets feeds the firmware follows in the planned time.
+/// Writes the pieces: each run of G1s between stops (pauses, and chords slower than the firmware
+/// moves, which become a dwell and a G1 at its step-rate floor) gets feeds the firmware follows in
+/// the planned time.
 void emit_pieces(GcodeWriter& w, const std::vector<Piece>& pieces, const FirmwareLimits& lim, ProgramReport& r,
                  std::vector<Segment>& segments) {
     const double min_feed = kMinFeed / 60.0;
@@ -212,10 +277,11 @@ void emit_pieces(GcodeWriter& w, const std::vector<Piece>& pieces, const Firmwar
     std::vector<FirmwareBlock> blocks(pieces.size());
     for (std::size_t k = 0; k < pieces.size(); ++k)
         blocks[k] = firmware_block({pieces[k].from.x, pieces[k].from.y, 0.0}, {pieces[k].to.x, pieces[k].to.y, 0.0}, lim);
-    // Slower than the firmware's minimum feed over the steps it will actually move.
+    auto floor_feed = [&](std::size_t k) { return std::max(min_feed, blocks[k].min_speed); };
+    // Slower than the firmware moves over the steps it will actually move.
     auto slow = [&](std::size_t k) {
         if (pieces[k].length <= 0.0) return true;
-        return blocks[k].length > 0.0 && blocks[k].length / pieces[k].seconds < min_feed;
+        return blocks[k].length > 0.0 && blocks[k].length / pieces[k].seconds < floor_feed(k);
     };
     std::vector<FirmwareBlock> run;
     std::vector<std::size_t> block_of;  // piece → its block in `run`
@@ -231,8 +297,10 @@ void emit_pieces(GcodeWriter& w, const std::vector<Piece>& pieces, const Firmwar
                 segments.push_back({p.from, p.to, p.length, p.length / p.seconds});
                 ++r.motion_segments;
             } else {
-                w.feed_move(p.to, p.length, p.seconds, moved / p.seconds, moved);
-                segments.push_back({p.from, p.to, p.length, min_feed});
+                const double off = w.creep(p.to, p.seconds, moved, floor_feed(i), p.speeding_up);
+                ++r.firmware_floor_lines;
+                r.firmware_timing_error_s = std::max(r.firmware_timing_error_s, off);
+                segments.push_back({p.from, p.to, p.length, floor_feed(i)});
                 ++r.motion_segments;
             }
             ++i;
@@ -265,7 +333,7 @@ void emit_pieces(GcodeWriter& w, const std::vector<Piece>& pieces, const Firmwar
         for (std::size_t k = 0; i + k < end; ++k) {
             const Piece& q = pieces[i + k];
             // Lines the firmware drops still carry a feed: the one of the block they belong to.
-            w.feed_move(q.to, q.length, q.seconds + (k == 0 ? carry : 0.0), run[block_of[k]].feed);
+            w.feed_move(q.to, q.seconds + (k == 0 ? carry : 0.0), run[block_of[k]].feed);
             segments.push_back({q.from, q.to, q.length, q.length / q.seconds});
             ++r.motion_segments;
         }
@@ -290,6 +358,7 @@ void emit_draw(GcodeWriter& w, const PlacedGesture& g, const MachineProfile& m, 
     const double min_speed_split_len = 2.0 * step_mm;
     std::vector<double> speed(s.size());
     for (std::size_t k = 0; k < s.size(); ++k) speed[k] = std::sqrt(dot(s[k].velocity, s[k].velocity));
+    const FirmwareLimits lim = firmware_limits(m);
     std::size_t cur = 0;
     double v_prev = 0.0;  // the pen comes down at rest
     double t_cur = 0.0;
@@ -309,7 +378,13 @@ void emit_draw(GcodeWriter& w, const PlacedGesture& g, const MachineProfile& m, 
         if (len > max_len) return false;
         if (chord_deviation2(s, cur, j, p_cur, pj, tol2) > tol2) return false;
         const double span_s = s[j].t - t_cur;
-        if (span_s > min_span_s && len > min_speed_split_len) {
+        // Creeping slower than the firmware's step-rate floor: it will be one dwell and one G1 at
+        // the floor anyway (GcodeWriter::creep), so the speed within is not split further.
+        const double floor_v = len > 0.0 ? firmware_floor_speed(lim, {(pj.x - p_cur.x) / len, (pj.y - p_cur.y) / len, 0.0}) : 0.0;
+        const bool creeping = floor_v > 0.0 && std::all_of(speed.begin() + static_cast<std::ptrdiff_t>(cur) + 1,
+                                                           speed.begin() + static_cast<std::ptrdiff_t>(j) + 1,
+                                                           [&](double v) { return v < floor_v; });
+        if (!creeping && span_s > min_span_s && len > min_speed_split_len) {
             // The planned speed stays within the tolerance of the chord's mean speed. (Creeping
             // over less than two steps is not split: the firmware would drop such lines or run
             // out of lines to plan.)
@@ -364,7 +439,7 @@ void emit_draw(GcodeWriter& w, const PlacedGesture& g, const MachineProfile& m, 
         const double len = fast_distance(p_cur, pj);
         const double dt = s[j].t - t_cur;
         if (dt > 0.0) {
-            pieces.push_back({p_cur, pj, len, dt});
+            pieces.push_back({p_cur, pj, len, dt, speed[j] > speed[cur]});
             if (len <= 0.0) {
                 v_prev = 0.0;
                 u_prev = {};
@@ -378,7 +453,7 @@ void emit_draw(GcodeWriter& w, const PlacedGesture& g, const MachineProfile& m, 
         t_cur = s[j].t;
         cur = j;
     }
-    emit_pieces(w, pieces, firmware_limits(m), r, segments);
+    emit_pieces(w, pieces, lim, r, segments);
     if (phase_duration > t_cur) w.dwell(CommandKind::draw, phase_duration - t_cur);
 }
 

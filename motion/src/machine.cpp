@@ -160,6 +160,9 @@ MachineProfile machine_from_json(const json& j, std::string_view source) {
         // GRBL 1.1 on a 16 MHz AVR (measured, DESIGN §7): G4 in 50 ms steps rounded up, plus ≈ 1 ms.
         m.gcode.dwell_step_s = 0.05;
         m.gcode.dwell_overhead_s = 0.001;
+        m.gcode.start_latency_s = 0.012;
+        // stepper.c: with AMASS the slowest timer period is 0xFFFF cycles at level 3 (÷8).
+        m.gcode.min_step_rate = 16e6 / (65535.0 * 8.0);
     }
     if (r.find("format")) {
         const json& f = j.at("format");
@@ -258,6 +261,8 @@ MachineProfile machine_from_json(const json& j, std::string_view source) {
         m.gcode.min_segment_s = gr.number("min_segment_s", m.gcode.min_segment_s);
         m.gcode.dwell_step_s = gr.number("dwell_step_s", m.gcode.dwell_step_s);
         m.gcode.dwell_overhead_s = gr.number("dwell_overhead_s", m.gcode.dwell_overhead_s);
+        m.gcode.start_latency_s = gr.number("start_latency_s", m.gcode.start_latency_s);
+        m.gcode.min_step_rate = gr.number("min_step_rate", m.gcode.min_step_rate);
         gr.finish();
     }
     if (const json* e = r.find("ebb")) {
@@ -365,6 +370,8 @@ void validate(const MachineProfile& m, std::string_view source) {
         non_negative(source, "gcode.min_segment_s", m.gcode.min_segment_s);
         non_negative(source, "gcode.dwell_step_s", m.gcode.dwell_step_s);
         non_negative(source, "gcode.dwell_overhead_s", m.gcode.dwell_overhead_s);
+        non_negative(source, "gcode.start_latency_s", m.gcode.start_latency_s);
+        non_negative(source, "gcode.min_step_rate", m.gcode.min_step_rate);
         if (m.gcode.planner_blocks < 1) fail(source, "gcode.planner_blocks", "must be ≥ 1");
     }
     if (m.dialect == Dialect::ebb) {
@@ -446,7 +453,8 @@ json machine_to_json(const MachineProfile& m) {
                   {"acceleration", m.gcode.acceleration}, {"planner_blocks", m.gcode.planner_blocks},
                   {"max_segment", m.gcode.max_segment}, {"speed_tolerance", m.gcode.speed_tolerance},
                   {"min_segment_s", m.gcode.min_segment_s}, {"dwell_step_s", m.gcode.dwell_step_s},
-                  {"dwell_overhead_s", m.gcode.dwell_overhead_s}};
+                  {"dwell_overhead_s", m.gcode.dwell_overhead_s}, {"start_latency_s", m.gcode.start_latency_s},
+                  {"min_step_rate", m.gcode.min_step_rate}};
     j["ebb"] = {{"microstepping", m.ebb.microstepping}, {"min_move_ms", m.ebb.min_move_ms},
                 {"max_move_ms", m.ebb.max_move_ms}, {"chord_tolerance", m.ebb.chord_tolerance}};
     j["setpoints"] = {{"rate_hz", m.setpoints.rate_hz}};

@@ -121,6 +121,8 @@ nlohmann::json report_to_json(const ProgramReport& r) {
             {"accel_limited", r.accel_limited},
             {"lookahead_limited", r.lookahead_limited},
             {"firmware_lag_s", r.firmware_lag_s},
+            {"firmware_floor_lines", r.firmware_floor_lines},
+            {"firmware_timing_error_s", r.firmware_timing_error_s},
             {"clipped_samples", r.clipped_samples},
             {"bbox_mm", {{"min", {r.bbox_min.x, r.bbox_min.y}}, {"max", {r.bbox_max.x, r.bbox_max.y}}}},
             {"actuators", peaks},

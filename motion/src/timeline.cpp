@@ -266,8 +266,9 @@ Timeline build_timeline(const Trajectory& input, const MachineProfile& m, const 
         // Machines power on with the pen raised: the first lift is planned as no Z motion.
         p.z_time = tl.phases.empty() ? 0.0 : z_time;
         const double settle = kind == PhaseKind::pen_up ? m.pen.lift_s : m.pen.lower_s;
-        // A Z move is preceded by a G4 P0 (the emitter's, so the XY move ends first): its overhead too.
-        const double sync = timing.dwells && p.z_time > 0.0 ? timing.dwells->dwell_overhead_s : 0.0;
+        // A Z move is preceded by a G4 P0 (the emitter's, so the XY move ends first): its overhead
+        // and the start latency after it too.
+        const double sync = timing.dwells && p.z_time > 0.0 ? firmware_dwell_s(*timing.dwells, 0.0) : 0.0;
         p.duration = quantise(sync + p.z_time + (timing.dwells ? firmware_dwell_s(*timing.dwells, settle) : settle), quantum);
         push(p);
     };

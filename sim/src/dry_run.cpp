@@ -125,6 +125,7 @@ std::vector<Piece> gcode_pieces(std::string_view text, const motion::MachineProf
     lim.junction_deviation = g.settings.junction_deviation();
     lim.lookahead_blocks = GrblPlanner::kCapacity;
     lim.steps_per_mm = g.settings.steps_per_mm();
+    lim.min_step_rate = g.min_step_rate;
     std::vector<Piece> pieces;
     std::vector<Piece> run;
     std::vector<motion::FirmwareBlock> blocks;
@@ -147,6 +148,7 @@ std::vector<Piece> gcode_pieces(std::string_view text, const motion::MachineProf
         if (g.pen == PenSource::ZAxis) return z < g.pen_z_threshold;
         return spindle_on && spindle_s >= g.pen_spindle_threshold;
     };
+    bool moved = true;  // since the last dwell (which pays the start latency)
     std::size_t start = 0;
     while (start < text.size()) {
         std::size_t end = text.find('\n', start);
@@ -163,7 +165,8 @@ std::vector<Piece> gcode_pieces(std::string_view text, const motion::MachineProf
         if (l.spindle_on) spindle_on = *l.spindle_on;
         if (l.motion_mode) motion = *l.motion_mode;
         if (l.dwell) {
-            const double d = motion::firmware_dwell_s(m.gcode, l.dwell_s);  // as the firmware runs it
+            const double d = motion::firmware_dwell_s(m.gcode, l.dwell_s, moved);  // as the firmware runs it
+            moved = false;
             pieces.push_back({t, t + d, {x, y}, {x, y}, pen(), false, {}});
             t += d;
             continue;
@@ -179,6 +182,7 @@ std::vector<Piece> gcode_pieces(std::string_view text, const motion::MachineProf
             b.feed = motion == 0 ? 1e300 : feed / 60.0;  // G0 runs at the axes' rates
             if (b.feed <= 0.0) continue;                  // GRBL refuses G1 without a feed (error:22)
             Piece pc{t, t, {x, y}, {nx, ny}, false, true, {}};
+            moved = true;
             x = nx, y = ny, z = nz;
             pc.pen = pen();
             run.push_back(pc);

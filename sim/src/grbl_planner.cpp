@@ -28,8 +28,9 @@ double normalise(Axes& v) {
 
 }  // namespace
 
-PlannerLimits PlannerLimits::from(const GrblSettings& s) {
+PlannerLimits PlannerLimits::from(const GrblSettings& s, double min_step_rate) {
     PlannerLimits l;
+    l.min_step_rate = min_step_rate;
     const Axes rate = s.max_rate_mm_min();
     for (int i = 0; i < 3; ++i) l.max_rate[i] = rate[i] / 60.0;
     l.acceleration = s.acceleration_mm_s2();
@@ -60,6 +61,8 @@ bool GrblPlanner::buffer_line(const Axes& target, double feed, bool rapid, const
     if (step_events == 0) return false;  // PLAN_EMPTY_BLOCK
     block.length = block.millimeters = normalise(unit);
     block.unit = unit;
+    // The stepper times the busiest axis' steps (step_event_count) and cannot space them wider.
+    block.min_speed = limits.min_step_rate * block.length / static_cast<double>(step_events);
     block.acceleration = limit_by_axis(limits.acceleration, unit);
     const double rapid_rate = limit_by_axis(limits.max_rate, unit);
     const double programmed = rapid ? rapid_rate : feed;
@@ -187,6 +190,7 @@ void GrblExecutor::abort(const GrblPlanner& planner) {
     rest_ = position(planner);
     s_ = 0.0;
     v_ = 0.0;
+    floor_ = 0.0;
     holding_ = false;
 }
 
@@ -201,6 +205,7 @@ GrblExecutor::StepResult GrblExecutor::step(GrblPlanner& planner, double dt) {
         if (d <= kTol) {
             rest_ = b.end;
             s_ = 0.0;
+            floor_ = 0.0;
             planner.discard_tail();
             r.block_done = true;
             return r;
@@ -210,6 +215,7 @@ GrblExecutor::StepResult GrblExecutor::step(GrblPlanner& planner, double dt) {
         if (holding_) {
             if (v_ <= kTol) {
                 v_ = 0.0;
+                floor_ = 0.0;
                 r.stopped = true;
                 return r;
             }
@@ -235,6 +241,7 @@ GrblExecutor::StepResult GrblExecutor::step(GrblPlanner& planner, double dt) {
                         rest_ = b.end;
                         s_ = 0.0;
                         v_ = 0.0;
+                        floor_ = 0.0;
                         planner.discard_tail();
                         r.block_done = true;
                         return r;
@@ -263,9 +270,30 @@ GrblExecutor::StepResult GrblExecutor::step(GrblPlanner& planner, double dt) {
             if (acc < 0.0 && v_ * v_ + 2.0 * acc * dist < 0.0) {
                 // Would stop before the end of the phase (only when braking hard from overspeed).
                 dist = v_ * v_ / (2.0 * a);
+                v_end = 0.0;
                 tau = v_ / a;
             }
         }
+        // Below the step-rate floor the planned speed still evolves with the distance, but the
+        // steps come at the floor: split the phase where it crosses the floor, run the part
+        // below at the floor.
+        const double vf = b.min_speed;
+        bool at_floor = false;
+        if (vf > 0.0 && std::min(v_, v_end) < vf) {
+            if (std::max(v_, v_end) <= vf) {
+                at_floor = true;
+            } else if (v_ < vf) {  // accelerating through the floor
+                dist = (vf * vf - v_ * v_) / (2.0 * acc);
+                v_end = vf;
+                at_floor = true;
+            } else {  // braking through the floor: the part above it first
+                dist = (v_ * v_ - vf * vf) / (2.0 * a);
+                v_end = vf;
+                tau = (v_ - vf) / a;
+            }
+            if (at_floor) tau = dist / vf;
+        }
+        floor_ = at_floor ? vf : 0.0;
         const double left = dt - r.elapsed;
         if (tau <= left) {
             s_ += dist;
@@ -274,12 +302,14 @@ GrblExecutor::StepResult GrblExecutor::step(GrblPlanner& planner, double dt) {
             if (b.length - s_ <= kTol) {
                 rest_ = b.end;
                 s_ = 0.0;
+                floor_ = 0.0;
                 planner.discard_tail();
                 r.block_done = true;
                 return r;
             }
             if (v_ <= kTol && acc < 0.0 && holding_) {
                 v_ = 0.0;
+                floor_ = 0.0;
                 r.stopped = true;
                 return r;
             }
@@ -289,6 +319,11 @@ GrblExecutor::StepResult GrblExecutor::step(GrblPlanner& planner, double dt) {
                 r.elapsed += 1e-9;
                 guard = 0;
             }
+        } else if (at_floor) {
+            const double moved = vf * left;
+            s_ += moved;
+            v_ = std::sqrt(std::max(0.0, v_ * v_ + 2.0 * acc * moved));
+            r.elapsed = dt;
         } else {
             s_ += v_ * left + 0.5 * acc * left * left;
             v_ = std::max(0.0, v_ + acc * left);

@@ -16,6 +16,8 @@ SimGrblOptions grbl_options_for(const motion::MachineProfile& m) {
     s[11] = m.gcode.junction_deviation;
     o.dwell_step_s = m.gcode.dwell_step_s;
     o.dwell_overhead_s = m.gcode.dwell_overhead_s;
+    o.start_latency_s = m.gcode.start_latency_s;
+    o.min_step_rate = m.gcode.min_step_rate;
     s[130] = m.work_area.width();
     s[131] = m.work_area.height();
     o.envelope_min = {m.work_area.min.x, m.work_area.min.y, -s[132]};

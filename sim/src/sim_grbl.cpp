@@ -69,6 +69,7 @@ void SimGrbl::boot(bool alarm_after) {
     soft_limit_pending_ = false;
     critical_lock_ = false;
     dwell_until_ = -1.0;
+    cycle_start_at_ = -1.0;
     spindle_ = 5;
     spindle_speed_ = 0.0;
     wco_counter_ = 0;
@@ -136,6 +137,7 @@ bool SimGrbl::busy() const {
     if (critical_lock_) return false;
     if (state_ == State::Hold) return false;  // waiting for ~
     if (moving() || dwell_until_ >= 0.0 || op_index_ < ops_.size() || pending_status_ >= 0) return true;
+    if (cycle_start_at_ > now_ && !planner_.empty()) return true;  // about to start the cycle
     return !rx_.empty();
 }
 
@@ -167,7 +169,7 @@ void SimGrbl::record_occupancy() {
 
 void SimGrbl::record_sample() {
     const Axes p = machine_position();
-    log_.samples.push_back({now_, p[0], p[1], p[2], pen_down(), executor_.speed()});
+    log_.samples.push_back({now_, p[0], p[1], p[2], pen_down(), moving() ? executor_.executed_speed() : 0.0});
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -195,6 +197,7 @@ void SimGrbl::advance_to(double t, bool stop_on_output) {
         if (options_.log) target = std::min(target, next_tick);
         if (resetting_) target = std::min(target, reset_done_at_);
         if (dwell_until_ >= 0.0) target = std::min(target, dwell_until_);
+        if (cycle_start_at_ > now_ && !planner_.empty()) target = std::min(target, cycle_start_at_);
         if (busy_until_ > now_) target = std::min(target, busy_until_);
         const double before = now_;
         if (moving()) {
@@ -340,7 +343,7 @@ bool SimGrbl::run_ops() {
                     return false;
                 }
                 const bool executing = tail_executing();
-                planner_.buffer_line(op.target, op.feed, op.rapid, PlannerLimits::from(settings_), line_counter_,
+                planner_.buffer_line(op.target, op.feed, op.rapid, PlannerLimits::from(settings_, options_.min_step_rate), line_counter_,
                                      executing, executor_.speed() * executor_.speed(), executor_.remaining(planner_));
                 record_occupancy();
                 break;
@@ -363,6 +366,7 @@ bool SimGrbl::run_ops() {
                 }
                 if (now_ < dwell_until_ - 1e-12) return false;
                 dwell_until_ = -1.0;
+                cycle_start_at_ = now_ + options_.start_latency_s;
                 break;
             case OpKind::ProgramEnd:
                 send("[MSG:Pgm End]\r\n");
@@ -393,6 +397,7 @@ bool SimGrbl::run_ops() {
 }
 
 void SimGrbl::auto_cycle_start() {
+    if (now_ < cycle_start_at_ - 1e-12) return;  // still parsing what arrived during a dwell
     if (state_ == State::Idle && !planner_.empty()) state_ = State::Run;
 }
 
@@ -547,7 +552,7 @@ int SimGrbl::execute_system_line(const std::string& line) {
                 state_ = State::Home;
                 Axes home = options_.envelope_min;
                 home[2] = 0.0;
-                planner_.buffer_line(home, settings_.get(25) / 60.0, false, PlannerLimits::from(settings_), line_counter_,
+                planner_.buffer_line(home, settings_.get(25) / 60.0, false, PlannerLimits::from(settings_, options_.min_step_rate), line_counter_,
                                      false, 0.0, 0.0);
                 record_occupancy();
                 if (planner_.empty()) state_ = State::Idle;  // already home

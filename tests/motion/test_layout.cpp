@@ -118,8 +118,10 @@ TEST_CASE("pen lift and lower take their settle times", "[motion][layout]") {
         if (c.kind == CommandKind::pen_down) down += c.duration_s;
         if (c.kind == CommandKind::pen_up) up += c.duration_s;
     }
-    // As GRBL runs G4: in 50 ms steps rounded up, plus its ≈ 1 ms (the profile's dwell settings).
+    // As GRBL runs G4: in 50 ms steps rounded up, plus its ≈ 1 ms, and it starts moving ≈ 12 ms
+    // later (the profile's dwell settings).
     CHECK(down == Approx(firmware_dwell_s(m.gcode, m.pen.lower_s)));
     CHECK(up == Approx(2 * firmware_dwell_s(m.gcode, m.pen.lift_s)));  // once at the start, once after the gesture
-    CHECK(firmware_dwell_s(m.gcode, m.pen.lower_s) == Approx(0.151));
+    CHECK(firmware_dwell_s(m.gcode, m.pen.lower_s) == Approx(0.151 + 0.012));
+    CHECK(firmware_dwell_s(m.gcode, m.pen.lower_s, false) == Approx(0.151));  // after another dwell
 }

@@ -30,6 +30,9 @@ SimGrblOptions square_options(double rate_hz = 20000.0) {
     o.settings.values[120] = o.settings.values[121] = 500.0;   // mm/s²
     o.settings.values[11] = 0.05;                              // junction deviation, mm
     o.log_rate_hz = rate_hz;
+    // The trapezoids alone: the step-rate floor shortens each ramp from rest by ~60 µs here and
+    // has tests of its own.
+    o.min_step_rate = 0.0;
     return o;
 }
 

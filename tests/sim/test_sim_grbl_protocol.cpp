@@ -1,8 +1,10 @@
 // SimGrbl answers like GRBL 1.1: welcome, ok/error codes, buffer overflow, hold/resume, reset, check mode.
 #include <catch2/catch.hpp>
 
+#include <cmath>
 #include <deque>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "ductus/sim/loopback.hpp"
@@ -366,4 +368,93 @@ TEST_CASE("SimGrbl runs G4 as GRBL 1.1 on a 16 MHz AVR does: 50 ms steps rounded
         // The answer comes once the dwell is over (the line's own time on the wire aside).
         CHECK((link.now() - sent) * 1000.0 == Approx(ms).margin(1.5));
     }
+}
+
+namespace {
+
+/// First and last log times at which the machine moves.
+std::pair<double, double> motion_span(const SimGrbl& grbl) {
+    double first = -1.0, last = -1.0;
+    for (const auto& s : grbl.log().samples)
+        if (s.speed > 0.0) {
+            if (first < 0.0) first = s.t;
+            last = s.t;
+        }
+    return {first, last};
+}
+
+}  // namespace
+
+TEST_CASE("SimGrbl starts moving about 12 ms after a dwell, as GRBL does while it parses what arrived meanwhile", "[sim][grbl]") {
+    SimGrblOptions o = fast_options();
+    o.log_rate_hz = 10000.0;
+    SimGrbl grbl(o);
+    Loopback link(grbl);
+    link.read_line(1.0);
+    link.write("G4 P0.051\nG1 X5 F600\n");
+    CHECK(link.read_line(1.0) == "ok");
+    const double dwell_end = link.now();
+    CHECK(link.read_line(1.0) == "ok");
+    link.advance(2.0);
+    const auto [first, last] = motion_span(grbl);
+    REQUIRE(first > 0.0);
+    // The dwell itself lasts 101 ms (P0.051: two 50 ms steps and ≈ 1 ms); the move starts the
+    // start latency after it.
+    CHECK((first - dwell_end) * 1000.0 == Approx(o.start_latency_s * 1000.0).margin(0.2));
+    CHECK(o.start_latency_s == Approx(0.012));
+    // Without the latency the move follows at once.
+    o.start_latency_s = 0.0;
+    SimGrbl prompt(o);
+    Loopback link2(prompt);
+    link2.read_line(1.0);
+    link2.write("G4 P0.051\nG1 X5 F600\n");
+    CHECK(link2.read_line(1.0) == "ok");
+    const double end2 = link2.now();
+    link2.advance(2.0);
+    CHECK((motion_span(prompt).first - end2) * 1000.0 == Approx(0.0).margin(0.2));
+}
+
+TEST_CASE("SimGrbl never steps slower than GRBL's AVR can: a G1 below the floor runs at 30.5 steps/s", "[sim][grbl]") {
+    // stepper.c with AMASS on a 16 MHz AVR: the timer period saturates at 0xFFFF cycles at the
+    // slowest level (÷8), 524,280 cycles per step → 16e6 / 524280 ≈ 30.52 steps/s on the busiest axis.
+    const double floor_rate = 16e6 / 524280.0;
+    SimGrblOptions o = fast_options();
+    o.settings.values[100] = o.settings.values[101] = 80.0;  // the grbl-servo preset's steps/mm
+    o.log_rate_hz = 10000.0;
+    REQUIRE(o.min_step_rate == Approx(floor_rate));
+    struct Case {
+        std::string line;
+        double steps;     // on the busiest axis
+        double planned_s; // at the programmed feed
+    };
+    // The issue's line: planned 0.49 s, measured 31 ms on the real firmware; 1 step at 80 steps/mm.
+    for (const Case& c : {Case{"G1 X0.0125 F2.16", 1, 0.0125 / (2.16 / 60.0)}, Case{"G1 X1 Y0.5 F10", 80, std::hypot(1.0, 0.5) / (10.0 / 60.0)},
+                          Case{"G1 X2 F60", 160, 2.0}}) {
+        INFO(c.line);
+        SimGrbl grbl(o);
+        Loopback link(grbl);
+        link.read_line(1.0);
+        link.write(c.line + "\n");
+        CHECK(link.read_line(1.0) == "ok");
+        link.advance(c.planned_s + 1.0);
+        const auto [first, last] = motion_span(grbl);
+        REQUIRE(first >= 0.0);
+        const double at_floor = c.steps / floor_rate;
+        if (c.planned_s > at_floor) {
+            CHECK(last - first == Approx(at_floor).margin(0.002));  // faster than programmed
+        } else {
+            CHECK(last - first == Approx(c.planned_s).margin(0.01));  // above the floor: as programmed
+        }
+        CHECK(grbl.machine_position()[0] == Approx(c.line == "G1 X0.0125 F2.16" ? 0.0125 : c.line == "G1 X2 F60" ? 2.0 : 1.0));
+    }
+    // A firmware without the floor (grblHAL on a 32-bit MCU, say: min_step_rate 0) runs it as programmed.
+    o.min_step_rate = 0.0;
+    SimGrbl exact(o);
+    Loopback link(exact);
+    link.read_line(1.0);
+    link.write("G1 X0.0125 F2.16\n");
+    link.read_line(1.0);
+    link.advance(1.0);
+    const auto [first, last] = motion_span(exact);
+    CHECK(last - first == Approx(0.0125 / (2.16 / 60.0)).margin(0.002));
 }

@@ -29,6 +29,7 @@ void estimate_gcode_times(PlotProgram& p, const motion::MachineProfile& m) {
     std::vector<motion::FirmwareBlock> run;
     std::vector<std::size_t> run_lines;  // line index of each block
     std::size_t next_unset = 0;          // lines up to here have their end time
+    bool moved = true;                   // since the last dwell (which pays the start latency)
     auto flush = [&](std::size_t upto) {
         motion::plan_firmware_run(run, limits);
         for (std::size_t k = 0; k < run.size(); ++k) {
@@ -49,6 +50,7 @@ void estimate_gcode_times(PlotProgram& p, const motion::MachineProfile& m) {
         if (sync) flush(i);
         motion::FirmwareBlock b = motion::firmware_block({st.x, st.y, st.z}, {next.x, next.y, next.z}, limits);
         if (b.length > 0.0 && link::gcode_is_motion(l)) {
+            moved = true;
             const bool g0 = c.starts_with("G0") && !c.starts_with("G01") && (c.size() < 3 || !std::isdigit(static_cast<unsigned char>(c[2])));
             b.feed = g0 || next.feed <= 0 ? 1e300 : next.feed / 60.0;
             run.push_back(b);
@@ -56,7 +58,8 @@ void estimate_gcode_times(PlotProgram& p, const motion::MachineProfile& m) {
         }
         if (const auto g4 = c.find("G4P"); g4 != std::string::npos) {
             flush(i);
-            t += motion::firmware_dwell_s(m.gcode, std::atof(c.c_str() + g4 + 3));
+            t += motion::firmware_dwell_s(m.gcode, std::atof(c.c_str() + g4 + 3), moved);
+            moved = false;
         }
         st = next;
     }

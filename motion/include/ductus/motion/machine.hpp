@@ -99,6 +99,12 @@ struct GcodeSettings {
     /// (GRBL 1.1 on a 16 MHz AVR: 50 ms steps, ≈ 1 ms; 0 for firmware that dwells exactly).
     double dwell_step_s = 0.0;
     double dwell_overhead_s = 0.0;
+    /// After a G4 the firmware starts the next move this late: it parses the lines buffered during
+    /// the dwell before it starts the cycle (GRBL 1.1 on a 16 MHz AVR: 10–14 ms measured).
+    double start_latency_s = 0.0;
+    /// Slowest step rate of a block's busiest axis, steps/s: a G1 planned slower runs at this
+    /// rate (GRBL 1.1 with AMASS on a 16 MHz AVR: 16 MHz / (0xFFFF·8) ≈ 30.5 steps/s). 0: none.
+    double min_step_rate = 0.0;
     friend bool operator==(const GcodeSettings&, const GcodeSettings&) = default;
 };
 

@@ -91,6 +91,10 @@ struct ProgramReport {
     std::size_t accel_limited = 0;     ///< G-code segments whose speed change exceeds 2aL
     std::size_t lookahead_limited = 0; ///< G-code segments faster than √(2a·Σ L) over the planner's look-ahead
     double firmware_lag_s = 0.0;       ///< G-code: how much longer the firmware's planner takes than planned (planned changes of speed it cannot follow)
+    /// G-code: pen-down chords slower than the firmware moves (its step-rate floor), each written
+    /// as a dwell and one G1 at or above the floor, and how far the clock is off the plan after one.
+    std::size_t firmware_floor_lines = 0;
+    double firmware_timing_error_s = 0.0;
     std::size_t clipped_samples = 0;   ///< samples dropped by --clip
     Vec2 bbox_min, bbox_max;           ///< placed drawing, machine mm
     std::vector<ActuatorPeak> peaks;

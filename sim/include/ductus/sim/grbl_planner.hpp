@@ -3,7 +3,10 @@
 // usable blocks, junction speeds from the junction deviation, per-axis rate and acceleration
 // limits, and the reverse/forward re-planning pass with GRBL's "planned" pointer, run every time
 // a block arrives. The executor follows each block's trapezoid exactly in continuous time
-// (GRBL approximates it with 10 ms segments; the difference is far below a step).
+// (GRBL approximates it with 10 ms segments; the difference is far below a step), except where
+// the planned speed lies below the stepper's slowest step rate: there the steps come at that rate,
+// so the block runs ahead of its plan (stepper.c: the timer period saturates at 0xFFFF).
+#include <algorithm>
 #include <cstddef>
 #include <cstdint>
 #include <deque>
@@ -17,7 +20,10 @@ struct PlannerLimits {
     Axes acceleration{}; ///< mm/s² per axis
     Axes steps_per_mm{};
     double junction_deviation = 0.01;  ///< mm
-    static PlannerLimits from(const GrblSettings& s);
+    /// The stepper's slowest rate on a block's busiest axis, steps/s (0: none). GRBL 1.1 with
+    /// AMASS on a 16 MHz AVR: 16e6 / (0xFFFF · 8) ≈ 30.5; not a $ setting but the chip's.
+    double min_step_rate = 0.0;
+    static PlannerLimits from(const GrblSettings& s, double min_step_rate = 0.0);
 };
 
 struct PlannerBlock {
@@ -28,6 +34,7 @@ struct PlannerBlock {
     double millimeters = 0.0;    ///< GRBL's field: remaining length once the block executes
     double acceleration = 0.0;   ///< mm/s² along the path, limited per axis
     double nominal_speed = 0.0;  ///< mm/s
+    double min_speed = 0.0;      ///< mm/s: the stepper never runs the block slower (its step-rate floor)
     double entry_speed_sqr = 0.0;
     double max_entry_speed_sqr = 0.0;
     double max_junction_speed_sqr = 0.0;
@@ -89,18 +96,27 @@ public:
     void start_hold() { holding_ = true; }
     void end_hold() { holding_ = false; }
     [[nodiscard]] bool holding() const { return holding_; }
+    /// The planned speed (what GRBL's planner and its FS: report use).
     [[nodiscard]] double speed() const { return v_; }
+    /// The speed the steps come at: the planned one, or the step-rate floor where that is faster.
+    [[nodiscard]] double executed_speed() const { return std::max(v_, floor_); }
     [[nodiscard]] double distance_in_block() const { return s_; }
     [[nodiscard]] double remaining(const GrblPlanner& planner) const;
     [[nodiscard]] Axes position(const GrblPlanner& planner) const;
     [[nodiscard]] const Axes& resting_position() const { return rest_; }
     /// Stop dead (soft reset) at the current position.
     void abort(const GrblPlanner& planner);
-    void set_position(const Axes& p) { rest_ = p; s_ = 0.0; v_ = 0.0; }
+    void set_position(const Axes& p) {
+        rest_ = p;
+        s_ = 0.0;
+        v_ = 0.0;
+        floor_ = 0.0;
+    }
 
 private:
     double s_ = 0.0;
     double v_ = 0.0;
+    double floor_ = 0.0;  ///< the floor the current phase runs at (0: above it)
     bool holding_ = false;
     Axes rest_{};  ///< position when no block executes
 };

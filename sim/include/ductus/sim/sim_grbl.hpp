@@ -52,6 +52,11 @@ struct SimGrblOptions {
     /// (≈ 1 ms measured on a 16 MHz AVR); 0, 0 dwell exactly.
     double dwell_step_s = 0.05;
     double dwell_overhead_s = 0.001;
+    /// After a dwell the cycle starts this late (GRBL parses the lines buffered meanwhile before
+    /// it starts moving: 10–14 ms measured on a 16 MHz AVR).
+    double start_latency_s = 0.012;
+    /// The stepper's slowest step rate on a block's busiest axis (PlannerLimits::min_step_rate).
+    double min_step_rate = 16e6 / (65535.0 * 8.0);
     std::size_t rx_buffer_size = 128;
 };
 
@@ -135,6 +140,7 @@ private:
     double reset_done_at_ = 0.0;
     bool alarm_after_reset_ = false;
     double dwell_until_ = -1.0;
+    double cycle_start_at_ = -1.0;  ///< no cycle starts before this (the latency after a dwell)
     double busy_until_ = 0.0;
     int spindle_ = 5;
     double spindle_speed_ = 0.0;
