@@ -62,12 +62,15 @@ public:
     /// so that what it runs is what was planned, to the nearest step, and the command lasts that.
     /// A pen's settle time is never cut short by time owed from before.
     void dwell(CommandKind kind, double seconds, bool stop = false) {
-        if (seconds <= 0.0 && !stop) return;
         const GcodeSettings& g = m_.gcode;
         // A pen's settle time comes from the timeline, on the firmware's grid: its P is the one
         // planned, never shorter for time owed from before (that stays for the next run).
         const bool pen_settle = kind == CommandKind::pen_down || kind == CommandKind::pen_up;
         const double want = seconds + (pen_settle ? 0.0 : dwell_carry_);
+        if (want <= 0.0 && !stop) {
+            if (!pen_settle) dwell_carry_ = want;
+            return;
+        }
         const double fixed = g.dwell_overhead_s + (moved_since_dwell_ || pen_settle ? g.start_latency_s : 0.0);
         double ms = 0.0;
         if (g.dwell_step_s > 0.0) {
@@ -454,7 +457,9 @@ void emit_draw(GcodeWriter& w, const PlacedGesture& g, const MachineProfile& m, 
         cur = j;
     }
     emit_pieces(w, pieces, lim, r, segments);
-    if (phase_duration > t_cur) w.dwell(CommandKind::draw, phase_duration - t_cur);
+    // What the plan still holds, and time owed from lines the firmware drops or ran faster, is
+    // spent here, before the pen lifts (the pen's own dwells never take it).
+    w.dwell(CommandKind::draw, std::max(0.0, phase_duration - t_cur));
 }
 
 /// Counts where the firmware would not run the planned feeds: junction speed below the feeds on
