@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <limits>
 #include <memory>
 
 namespace ductus::drivers {
@@ -32,6 +33,57 @@ link::GrblPosition work_position(const link::GrblStatus& s, const std::optional<
     return p;
 }
 
+}  // namespace
+
+void PlannerOccupancyMeter::note_capacity(const link::GrblStatus& s) {
+    if (s.planner_free) capacity_ = std::max(capacity_, *s.planner_free);
+}
+
+void PlannerOccupancyMeter::add(const link::GrblStatus& s, bool draining) {
+    if (!s.planner_free) return;
+    reported_ = true;
+    note_capacity(s);
+    // Only while moving and while the program lets the planner fill: Idle inside the drawing is a
+    // dwell, Hold a pause or a feed hold, and before a pen command, a dwell or the end GRBL empties
+    // its planner on purpose (the program's doing, not the link's).
+    samples_.push_back({*s.planner_free, s.rx_free.value_or(0), s.base_state() == "Run" && !draining});
+}
+
+std::optional<PlannerOccupancy> PlannerOccupancyMeter::result() const {
+    // The drawing: from the first report with a block queued to the last (the idle start and end
+    // are left out, and so are the Idle and Hold reports inside it).
+    auto used = [&](const Sample& x) { return capacity_ - x.free; };
+    std::size_t first = samples_.size(), last = 0;
+    for (std::size_t i = 0; i < samples_.size(); ++i) {
+        if (used(samples_[i]) <= 0) continue;
+        first = std::min(first, i);
+        last = i;
+    }
+    if (first == samples_.size()) return std::nullopt;
+    PlannerOccupancy o;
+    o.capacity = capacity_;
+    o.threshold = std::max(1, capacity_ - 3);
+    o.min_used = capacity_;
+    o.min_rx_free = std::numeric_limits<int>::max();
+    double sum = 0;
+    std::size_t full = 0;
+    for (std::size_t i = first; i <= last; ++i) {
+        const Sample& x = samples_[i];
+        if (!x.counted) continue;
+        ++o.samples;
+        sum += used(x);
+        o.min_used = std::min(o.min_used, used(x));
+        o.min_rx_free = std::min(o.min_rx_free, x.rx_free);
+        if (used(x) >= o.threshold) ++full;
+    }
+    if (o.samples == 0) return std::nullopt;
+    o.mean_used = sum / static_cast<double>(o.samples);
+    o.fraction_at_least_threshold = static_cast<double>(full) / static_cast<double>(o.samples);
+    return o;
+}
+
+namespace {
+
 class Session {
 public:
     Session(Transport& t, const Clock& c, const GrblPlotJob& job, const PlotHooks& hooks)
@@ -47,7 +99,8 @@ private:
         if (!out.empty()) t_.write(out);
         const std::size_t n = t_.read(buf_, job_.poll_s);
         if (n > 0) s.receive({buf_.data(), n}, clock_.now());
-        for (const auto& e : s.take_events()) handle(e);
+        const bool draining = s.planner_draining();
+        for (const auto& e : s.take_events()) handle(e, draining);
         if (s.last_status() && s.last_status()->wco) wco_ = s.last_status()->wco;
         record(s);
         if (hooks_.observe) hooks_.observe(s);
@@ -59,7 +112,7 @@ private:
         if (journal_) journal_->progress(acked_, sent_);
     }
 
-    void handle(const link::GrblEvent& e) {
+    void handle(const link::GrblEvent& e, bool draining) {
         using K = link::GrblEvent::Kind;
         // GRBL's check mode ($C) says "Enabled" and "Disabled": information, not a warning.
         if (e.kind == K::Message && (e.text == "Enabled" || e.text == "Disabled")) {
@@ -76,6 +129,7 @@ private:
         if (e.kind == K::Status) {
             state_ = e.status.state;
             last_status_at_ = clock_.now();
+            if (metering_) meter_.add(e.status, draining);
         }
     }
 
@@ -190,6 +244,8 @@ private:
     long acked_ = -1, sent_ = -1;
     std::string state_;
     double last_progress_ = -1e9, last_status_at_ = -1e9;
+    PlannerOccupancyMeter meter_;
+    bool metering_ = false;  ///< status reports count for the occupancy (the program streaming, no stop under way)
 };
 
 }  // namespace
@@ -274,6 +330,7 @@ link::ResumePoint Session::locate(const Journal& j, const link::GrblStatus& st) 
 }
 
 void Session::stop_safely(GrblStreamer& s, const std::string& why) {
+    metering_ = false;  // the hold, the reset and the park are no part of the drawing
     // 1. Feed hold: decelerate on the path, position kept. A streamer that already failed (error:N)
     //    no longer talks, so a bare monitor watches the machine come to rest.
     const double t0 = clock_.now();
@@ -392,6 +449,7 @@ PlotResult Session::run() {
     const PlotPause* pausing = nullptr;  // the program pause the device holds at
     long passed_pause = -1;              // the last pause line the user went on from
     const double stream_started = clock_.now();
+    metering_ = true;
     try {
         while (!s.finished()) {
             const Interrupt in = hooks_.interrupt ? hooks_.interrupt() : Interrupt::none;
@@ -438,6 +496,8 @@ PlotResult Session::run() {
             progress(s);
             if (!settings_checked && s.phase() != link::GrblPhase::Connecting && s.phase() != link::GrblPhase::Settings) {
                 settings_checked = true;
+                // Before any program line: the connect report shows the planner empty, i.e. its capacity.
+                if (s.last_status()) meter_.note_capacity(*s.last_status());
                 result_.settings = s.settings();
                 if (hooks_.check_settings && !s.settings().empty()) {
                     for (const auto& w : hooks_.check_settings(s.settings())) warn(w);
@@ -477,6 +537,9 @@ PlotResult Session::run() {
     result_.alarms = s.alarms();
     result_.max_in_flight = s.max_in_flight_bytes();
     result_.duration_s = clock_.now() - stream_started;
+    metering_ = false;
+    result_.planner = meter_.result();
+    result_.buffer_reported = meter_.reported();
     (void)started;
     if (s.phase() == link::GrblPhase::Done && !result_.aborted) {
         result_.completed = true;

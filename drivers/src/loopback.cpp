@@ -15,16 +15,19 @@ void LoopbackTransport::breaks() {
 }
 
 void LoopbackTransport::step(double dt) {
-    // Bytes on the wire move at the baud rate, in both directions.
+    // Bytes on the wire move at the baud rate, in both directions. An idle line banks no credit: a
+    // line written after a pause still takes its bytes' time to arrive (a burst allowance would make
+    // one-line-at-a-time streaming look faster than a UART lets it be).
     if (opt_.baud > 0) {
         const double per_s = opt_.baud / 10.0;
-        tx_credit_ = std::min(tx_credit_ + dt * per_s, 64.0 + static_cast<double>(to_device_.size()));
+        tx_credit_ = std::min(tx_credit_ + dt * per_s, static_cast<double>(to_device_.size()) + 1.0);
         const auto n = std::min(to_device_.size(), static_cast<std::size_t>(tx_credit_));
         if (n > 0) {
             device_.receive(std::string_view(to_device_).substr(0, n));
             to_device_.erase(0, n);
             tx_credit_ -= static_cast<double>(n);
         }
+        if (to_device_.empty()) tx_credit_ = 0;
     } else if (!to_device_.empty()) {
         device_.receive(to_device_);
         to_device_.clear();
@@ -50,7 +53,7 @@ std::size_t LoopbackTransport::read(std::span<char> buf, double timeout_s) {
         if (waited >= timeout_s) return 0;
         const double dt = std::max(1e-6, std::min(opt_.step_s, timeout_s - waited));
         step(dt);
-        if (opt_.baud > 0) rx_credit_ = std::min(rx_credit_ + dt * opt_.baud / 10.0, 64.0 + static_cast<double>(to_host_.size()));
+        if (opt_.baud > 0) rx_credit_ = std::min(rx_credit_ + dt * opt_.baud / 10.0, static_cast<double>(to_host_.size()) + 1.0);
         waited += dt;
     }
 }

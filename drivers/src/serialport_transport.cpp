@@ -41,7 +41,9 @@ public:
     std::size_t read(std::span<char> buf, double timeout_s) override {
         if (!port_) throw TransportClosed(path_ + ": read after close");
         const unsigned ms = timeout_s <= 0 ? 1u : static_cast<unsigned>(timeout_s * 1000.0 + 0.999);
-        const sp_return r = sp_blocking_read(port_, buf.data(), buf.size(), ms);
+        // Return as soon as anything arrives: sp_blocking_read would wait for the whole buffer or the
+        // timeout, delaying every `ok` (and so the next line in send-response mode) by up to timeout_s.
+        const sp_return r = sp_blocking_read_next(port_, buf.data(), buf.size(), ms);
         if (r < 0) throw TransportClosed("the device went away: " + path_ + ": " + sp_error_text());
         // libserialport cannot tell a silent port from an unplugged one on a timeout; a removed USB
         // device shows as an error on the next call.

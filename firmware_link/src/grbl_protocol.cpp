@@ -253,4 +253,22 @@ bool grbl_is_synchronous(std::string_view line) {
     return false;
 }
 
+bool grbl_empties_planner(std::string_view line) {
+    const std::string s = grbl_canonical_length_text(line);
+    if (s.starts_with("$")) return false;
+    // Word by word: a letter and its number (G4 is a dwell, G40 is not; M3 a spindle start, M30 an end).
+    for (std::size_t i = 0; i < s.size();) {
+        const char letter = static_cast<char>(std::toupper(static_cast<unsigned char>(s[i++])));
+        const std::size_t from = i;
+        while (i < s.size() && (std::isdigit(static_cast<unsigned char>(s[i])) || s[i] == '.' || s[i] == '-' || s[i] == '+')) ++i;
+        if (letter != 'G' && letter != 'M') continue;
+        const double v = std::atof(s.substr(from, i - from).c_str());
+        if (i == from || v != std::floor(v)) continue;
+        const int n = static_cast<int>(v);
+        if (letter == 'G' && n == 4) return true;
+        if (letter == 'M' && ((n >= 0 && n <= 5) || (n >= 7 && n <= 9) || n == 30)) return true;
+    }
+    return false;
+}
+
 }  // namespace ductus::link

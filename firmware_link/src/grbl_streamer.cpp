@@ -296,7 +296,9 @@ void GrblStreamer::fill(std::string& out) {
         const std::size_t bytes = l.text.size() + 1;
         const bool sync = grbl_is_synchronous(l.text);
         if (!in_flight_.empty()) {
-            if (sync || in_flight_.back().sync || opt_.send_response) break;
+            if (sync || in_flight_.back().sync) break;
+            // Send-response never has more lines awaiting an answer than the user allowed (one by default).
+            if (opt_.send_response && in_flight_.size() >= std::max<std::size_t>(1, opt_.send_response_lines)) break;
             if (in_flight_bytes_ + bytes > opt_.rx_buffer_size - 1) break;
         }
         GcodeState after = sent_state_;
@@ -366,6 +368,11 @@ std::string GrblStreamer::poll(double now) {
     }
     fill(out);
     return out;
+}
+
+bool GrblStreamer::planner_draining() const {
+    if (cursor_ >= lines_.size()) return true;
+    return std::any_of(in_flight_.begin(), in_flight_.end(), [](const InFlight& f) { return grbl_empties_planner(f.text); });
 }
 
 double GrblStreamer::dwell_in_flight_s() const {

@@ -242,6 +242,7 @@ MachineProfile machine_from_json(const json& j, std::string_view source) {
         }
         pen.z_feed = pr.number("z_feed", pen.z_feed);
         pen.z_acceleration = pr.number("z_acceleration", pen.z_acceleration);
+        pen.z_steps_per_mm = pr.number("z_steps_per_mm", pen.z_steps_per_mm);
         pen.lift_s = pr.number("lift_s", pen.lift_s);
         pen.lower_s = pr.number("lower_s", pen.lower_s);
         pen.servo_rate = pr.number("servo_rate", pen.servo_rate);
@@ -350,6 +351,7 @@ void validate(const MachineProfile& m, std::string_view source) {
     if (p.kind == PenKind::z_axis) {
         positive(source, "pen.z_feed", p.z_feed);
         positive(source, "pen.z_acceleration", p.z_acceleration);
+        non_negative(source, "pen.z_steps_per_mm", p.z_steps_per_mm);
     }
     if (p.kind == PenKind::ebb) {
         for (const auto& [name, v] : {std::pair{"pen.up", p.up}, std::pair{"pen.down", p.down}})
@@ -440,7 +442,8 @@ json machine_to_json(const MachineProfile& m) {
         j["actuators"].push_back({{"name", a.name}, {"unit", a.unit}, {"velocity", a.velocity},
                                   {"acceleration", a.acceleration}, {"jerk", a.jerk}, {"steps_per_unit", a.steps_per_unit}});
     j["pen"] = {{"kind", to_string(m.pen.kind)}, {"up", m.pen.up},         {"down", m.pen.down},
-                {"z_feed", m.pen.z_feed}, {"z_acceleration", m.pen.z_acceleration},        {"lift_s", m.pen.lift_s}, {"lower_s", m.pen.lower_s},
+                {"z_feed", m.pen.z_feed}, {"z_acceleration", m.pen.z_acceleration},
+                {"z_steps_per_mm", m.pen.z_steps_per_mm}, {"lift_s", m.pen.lift_s}, {"lower_s", m.pen.lower_s},
                 {"servo_rate", m.pen.servo_rate}};
     j["gcode"] = {{"junction_deviation", m.gcode.junction_deviation}, {"chord_tolerance", m.gcode.chord_tolerance},
                   {"acceleration", m.gcode.acceleration}, {"planner_blocks", m.gcode.planner_blocks},

@@ -1,6 +1,10 @@
 #include "ductus/sim/machine_config.hpp"
 
 #include <algorithm>
+#include <cmath>
+#include <cstdlib>
+
+#include "ductus/planner/errors.hpp"
 
 namespace ductus::sim {
 
@@ -26,6 +30,7 @@ SimGrblOptions grbl_options_for(const motion::MachineProfile& m) {
         o.start_position = {m.home.x, m.home.y, m.pen.up};  // powered on with the pen raised
         s[112] = std::max(s[112], m.pen.z_feed);
         s[122] = m.pen.z_acceleration;
+        if (m.pen.z_steps_per_mm > 0.0) s[102] = m.pen.z_steps_per_mm;
     } else {
         o.pen = PenSource::Spindle;
         o.pen_spindle_threshold = std::max(1.0, 0.5 * (m.pen.up + m.pen.down));
@@ -37,6 +42,25 @@ SimEbbOptions ebb_options_for(const motion::MachineProfile& m) {
     SimEbbOptions o;
     if (m.actuators[0].steps_per_unit > 0.0) o.steps_per_mm = m.actuators[0].steps_per_unit;
     return o;
+}
+
+void apply_setting_overrides(GrblSettings& settings, const std::vector<std::string>& overrides, const std::string& flag) {
+    for (const std::string& o : overrides) {
+        const std::string what = flag + " '" + o + "'";
+        const auto eq = o.find('=');
+        if (eq == std::string::npos || eq == 0 || eq + 1 == o.size()) throw InputError(what + ": expected N=VALUE, e.g. 10=3");
+        const std::string name = o.substr(o[0] == '$' ? 1 : 0, eq - (o[0] == '$' ? 1 : 0));
+        char* end = nullptr;
+        const long n = std::strtol(name.c_str(), &end, 10);
+        if (name.empty() || *end != '\0') throw InputError(what + ": '" + name + "' is no setting number");
+        const double v = std::strtod(o.c_str() + eq + 1, &end);
+        if (*end != '\0' || !std::isfinite(v)) throw InputError(what + ": '" + o.substr(eq + 1) + "' is no number");
+        if (!settings.known(static_cast<int>(n))) throw InputError(what + ": GRBL 1.1 has no setting $" + name);
+        if (v < 0) throw InputError(what + ": settings are never negative");
+        if (GrblSettings::is_integer_setting(static_cast<int>(n)) && v != std::trunc(v))
+            throw InputError(what + ": $" + name + " is an integer setting");
+        settings.values[static_cast<int>(n)] = v;
+    }
 }
 
 }  // namespace ductus::sim

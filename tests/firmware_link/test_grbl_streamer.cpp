@@ -242,3 +242,42 @@ TEST_CASE("an answer lost on the line times out while the device reports Idle, i
         CHECK(clock.now() < 60);  // the drawing takes seconds; the timeout 5 s of Idle after it
     }
 }
+
+TEST_CASE("send-response sends the next line the moment an ok arrives, and at most the lines the user allows") {
+    const std::vector<std::string> program = {"G21 G90", "G1 X1 Y1 F600", "G1 X2 Y1", "G1 X3 Y1", "G1 X4 Y2"};
+    for (const std::size_t window : {std::size_t{1}, std::size_t{2}}) {
+        GrblStreamerOptions o;
+        o.send_response = true;
+        o.send_response_lines = window;
+        o.read_settings = false;
+        o.distinct_tol_mm = 0;
+        GrblStreamer s(to_stream(program), o, 0.0);
+        CHECK(s.poll(0.0) == "?");  // probing for the device
+        s.receive("<Idle|MPos:0.000,0.000,0.000|FS:0,0>\r\n", 0.001);
+        REQUIRE(s.phase() == GrblPhase::Streaming);
+        std::string sent = s.poll(0.001);
+        CHECK(s.lines_sent() == window);
+        for (std::size_t acked = 0; acked < program.size(); ++acked) {
+            // No second poll, no status report, no time passing: the answer alone releases the next line.
+            s.receive("ok\r\n", 0.002);
+            sent += s.poll(0.002);
+            CHECK(s.lines_sent() == std::min(program.size(), acked + 1 + window));
+            CHECK(s.lines_sent() - s.lines_acked() <= window);
+        }
+        std::string expected;
+        for (const auto& l : program) expected += l + "\n";
+        CHECK(sent == expected);
+        CHECK(s.lines_acked() == program.size());
+    }
+}
+
+TEST_CASE("the lines that make GRBL empty its planner: pen commands, dwells, pauses and ends") {
+    for (const char* yes : {"M3 S1000", "M5", "m5", "G4 P0.15", "G4P0.05", "M0", "M2", "M30", "M8", "G1 X1 M5"}) {
+        INFO(yes);
+        CHECK(grbl_empties_planner(yes));
+    }
+    for (const char* no : {"G1 X10 Y10 F600", "G0 Z3", "G40", "G43.1 Z1", "M62", "$H", "G21 G90", "S500", "(M5) G1 X1"}) {
+        INFO(no);
+        CHECK_FALSE(grbl_empties_planner(no));
+    }
+}

@@ -4,6 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <utility>
 #include <fstream>
 #include <sstream>
 
@@ -177,4 +179,70 @@ TEST_CASE("plot without --machine takes it from the program, or asks for it list
     CHECK_FALSE(std::filesystem::exists(dir.file("hand.gcode.journal")));
     const auto help = run_ductus("plot --help");
     CHECK_THAT(help.out, Contains("axidraw for .ebb files") && Contains("otherwise required"));
+}
+
+TEST_CASE("plot --json reports planner occupancy from GRBL's Bf: reports, only when $10 asks for buffer data", "[cli][plot][occupancy]") {
+    TempDir dir;
+    // Short chords (0.15 mm at 60 mm/s: 2.5 ms a block, less than a line's round trip at 115200 baud).
+    std::string gcode = "G21 G90\nM5\nG0 X20 Y20\nM3 S1000\nG4 P0.1\n";
+    double x = 20, y = 20;
+    char buf[64];
+    for (int i = 0; i < 1500; ++i) {
+        x += 0.15 * std::cos(0.8 * std::sin(i * 0.02));
+        y += 0.15 * std::sin(0.8 * std::sin(i * 0.02));
+        std::snprintf(buf, sizeof buf, "G1 X%.3f Y%.3f F3600\n", x, y);
+        gcode += buf;
+    }
+    gcode += "M5\nG0 X0 Y0\n";
+    const std::string program = dir.file("chords.gcode");
+    write_file(program, gcode);
+    const std::string base = "plot " + program + " --machine grbl-servo --port sim:grbl --json --no-progress";
+    auto plot = [&](const std::string& extra) {
+        const auto r = run_ductus(base + extra, 120);
+        INFO(extra << ": " << r.err);
+        REQUIRE(r.exit_code == 0);
+        return std::pair{nlohmann::json::parse(r.out), r.err};
+    };
+    // GRBL's default $10=1 reports no buffer data: no figures, a note saying why.
+    const auto [plain, plain_err] = plot("");
+    CHECK(plain["planner_occupancy"].is_null());
+    CHECK_THAT(plain["planner_occupancy_note"].get<std::string>(), Contains("Bf:") && Contains("$10"));
+    CHECK_THAT(plain_err, Contains("planner occupancy not measured"));
+    const auto [cc, cc_err] = plot(" --sim-setting 10=3");
+    const auto [sr, sr_err] = plot(" --sim-setting 10=3 --send-response");
+    const auto [sr2, sr2_err] = plot(" --sim-setting 10=3 --send-response --send-response-lines 2");
+    for (const auto* j : {&cc, &sr, &sr2}) {
+        const auto& o = (*j)["planner_occupancy"];
+        REQUIRE(o.is_object());
+        CHECK_FALSE(j->contains("planner_occupancy_note"));
+        CHECK(o["capacity_blocks"] == 15);
+        CHECK(o["threshold_blocks"] == 12);
+        CHECK(o["samples"].get<int>() >= 15);  // ≈ 4 s of drawing at 5 Hz
+        CHECK(o["mean_blocks_used"].get<double>() > 0);
+        CHECK(o["mean_blocks_used"].get<double>() <= 15);
+        CHECK(o["min_blocks_used"].get<int>() <= o["mean_blocks_used"].get<double>());
+        CHECK(o["fraction_at_least_threshold"].get<double>() >= 0);
+        CHECK(o["fraction_at_least_threshold"].get<double>() <= 1);
+        CHECK(o.contains("min_rx_free_bytes"));
+    }
+    CHECK_THAT(cc_err, Contains("ductus: planner: ") && Contains("of 15 blocks queued on average"));
+    auto mean = [](const nlohmann::json& j) { return j["planner_occupancy"]["mean_blocks_used"].get<double>(); };
+    auto full = [](const nlohmann::json& j) { return j["planner_occupancy"]["fraction_at_least_threshold"].get<double>(); };
+    // Character counting keeps GRBL's receive buffer stocked; one line at a time cannot keep up with
+    // 2.5 ms blocks; two lines awaiting their answers keep the parser busy while one is on the wire.
+    CHECK(mean(cc) > mean(sr) + 1.0);
+    CHECK(full(cc) > full(sr));
+    CHECK(mean(sr2) > mean(sr));
+    // …and each stays within what was asked: one line (≤ 26 bytes here), two lines.
+    CHECK(sr["max_in_flight_bytes"].get<int>() <= 26);
+    CHECK(sr2["max_in_flight_bytes"].get<int>() <= 52);
+    CHECK(cc["max_in_flight_bytes"].get<int>() > 52);
+    // The simulator's own record agrees on which mode keeps the planner fuller.
+    CHECK(cc["sim"]["planner_mean_blocks"].get<double>() > sr["sim"]["planner_mean_blocks"].get<double>());
+    // --send-response-lines means nothing without --send-response; --sim-setting only for the simulator.
+    CHECK(run_ductus(base + " --send-response-lines 2", 60).exit_code == 2);
+    const auto real = run_ductus("plot " + program + " --machine grbl-servo --port " + dir.file("no-such-port") + " --sim-setting 10=3", 60);
+    CHECK(real.exit_code == 2);
+    CHECK_THAT(real.err, Contains("--sim-setting"));
+    CHECK(run_ductus(base + " --sim-setting 99=1", 60).exit_code == 2);
 }

@@ -148,7 +148,7 @@ TEST_CASE("ductus pen, walk and motors set a machine up, inside its work area", 
     CHECK(arm.exit_code == 2);
 }
 
-TEST_CASE("a steps/mm mismatch with the firmware refuses the plot before any line; --adopt-settings adopts it", "[cli][plot][settings][pty]") {
+TEST_CASE("a steps/mm mismatch with the firmware refuses the plot before any line, and --adopt-settings adopts it", "[cli][plot][settings][pty]") {
     TempDir dir;
     const std::string pty = dir.file("grbl.pty");
     Child serve({DUCTUS_BINARY, "sim", "serve", "grbl", "--machine", "grbl-servo", "--speed", "max", "--link", pty},
@@ -173,4 +173,41 @@ TEST_CASE("a steps/mm mismatch with the firmware refuses the plot before any lin
     CHECK_THAT(adopted.err, Contains("$100/$101 steps/mm"));
     serve.signal(SIGTERM);
     REQUIRE(serve.wait(20) >= 0);
+}
+
+TEST_CASE("a pen on the Z axis: a $102 mismatch with the firmware refuses the plot, and --adopt-settings adopts it", "[cli][plot][settings][pty]") {
+    TempDir dir;
+    const std::string pty = dir.file("grbl.pty");
+    // A GRBL set up for grbl-z except Z: 250 steps/mm (a fresh GRBL's) against the profile's 400.
+    Child serve({DUCTUS_BINARY, "sim", "serve", "grbl", "--machine", "grbl-z", "--setting", "102=250", "--speed", "max", "--link", pty},
+                dir.file("serve.out"), dir.file("serve.err"));
+    REQUIRE(wait_for([&] { return std::filesystem::exists(pty); }, 10));
+    const std::string svg = dir.file("cmyk.svg");
+    std::filesystem::copy_file(kSvg + "vpype-cmyk_file1.svg", svg);
+    const std::string plot = "plot " + svg + " --machine grbl-z --port " + pty + " --layer cyan --json --no-progress";
+    const auto r = run_ductus(plot, 60);
+    CHECK(r.exit_code == 1);
+    CHECK_THAT(r.err, Contains("$102=250 steps/mm but machine 'grbl-z' assumes 400") && Contains("0.625× as far") &&
+                          Contains("--adopt-settings"));
+    CHECK_THAT(r.err, !Contains("$100=") && !Contains("$101="));  // X and Y agree
+    CHECK(nlohmann::json::parse(r.out)["lines_sent"] == 0);
+    const auto adopted = run_ductus(plot + " --adopt-settings --journal " + dir.file("j2"), 60);
+    INFO(adopted.err);
+    CHECK(adopted.exit_code == 0);
+    CHECK_THAT(adopted.err, Contains("$100/$101/$102 steps/mm"));
+    CHECK(nlohmann::json::parse(adopted.out)["completed"] == true);
+    serve.signal(SIGTERM);
+    REQUIRE(serve.wait(20) >= 0);
+    // A servo pen has no Z axis to check: the same firmware $102 does not matter to grbl-servo.
+    Child servo({DUCTUS_BINARY, "sim", "serve", "grbl", "--machine", "grbl-servo", "--setting", "102=123", "--speed", "max", "--link",
+                 dir.file("servo.pty")},
+                dir.file("servo.out"), dir.file("servo.err"));
+    REQUIRE(wait_for([&] { return std::filesystem::exists(dir.file("servo.pty")); }, 10));
+    const auto s = run_ductus("plot " + svg + " --machine grbl-servo --port " + dir.file("servo.pty") +
+                                  " --layer cyan --json --no-progress --journal " + dir.file("j3"),
+                              60);
+    INFO(s.err);
+    CHECK(s.exit_code == 0);
+    servo.signal(SIGTERM);
+    REQUIRE(servo.wait(20) >= 0);
 }

@@ -15,6 +15,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -51,6 +52,7 @@ struct PlotOptions {
     bool check = false;
     bool continue_on_error = false;
     bool send_response = false;
+    std::size_t send_response_lines = 1;
     bool no_progress = false;
     bool adopt_settings = false;
     bool unlock = false;
@@ -58,6 +60,7 @@ struct PlotOptions {
     double timeout_s = 5.0;
     double connect_timeout_s = 10.0;
     std::string pen_change = "prompt";  ///< prompt | skip
+    std::vector<std::string> sim_settings;  ///< sim:grbl: N=V
     LayoutFlags layout;
     GeometryFlags geometry;
 };
@@ -86,22 +89,30 @@ std::vector<std::string> settings_warnings(const motion::MachineProfile& m, cons
     return w;
 }
 
-/// Steps per mm ($100/$101/$102) that differ from the profile's: every position would be off by
-/// their ratio, so the plot is refused (or the firmware's are adopted with --adopt-settings).
+/// Steps per mm ($100/$101, and $102 for a pen on the Z axis) that differ from the profile's: every
+/// position (or pen height) would be off by their ratio, so the plot is refused (or the firmware's are
+/// adopted with --adopt-settings).
 std::string steps_mismatch(const motion::MachineProfile& m, const link::GrblSettings& s) {
     std::string out;
-    for (std::size_t i = 0; i < 2; ++i) {
-        const double want = m.actuators[i].steps_per_unit;
-        const auto it = s.find(100 + static_cast<int>(i));
-        if (want <= 0 || it == s.end() || std::abs(it->second - want) <= 1e-6 * want) continue;
-        char buf[320];
+    auto check = [&](int n, double want, const std::string& axis) {
+        const auto it = s.find(n);
+        if (want <= 0 || it == s.end() || std::abs(it->second - want) <= 1e-6 * want) return;
+        const double ratio = it->second / want;
+        char effect[96];
+        if (n == 102) {
+            std::snprintf(effect, sizeof effect, "the pen would move %.3g× as far between its heights", ratio);
+        } else {
+            std::snprintf(effect, sizeof effect, "the plot would come out %.3g× %s", ratio, ratio > 1 ? "larger" : "smaller");
+        }
+        char buf[360];
         std::snprintf(buf, sizeof buf,
-                      "firmware $%zu=%g steps/mm but machine '%s' assumes %g for %s: the plot would come out %.3g× %s; write "
-                      "$%zu=%g to the firmware, or plot with --adopt-settings",
-                      100 + i, it->second, m.name.c_str(), want, m.actuators[i].name.c_str(), it->second / want,
-                      it->second > want ? "larger" : "smaller", 100 + i, want);
+                      "firmware $%d=%g steps/mm but machine '%s' assumes %g for %s: %s; write $%d=%g to the firmware, or plot "
+                      "with --adopt-settings",
+                      n, it->second, m.name.c_str(), want, axis.c_str(), effect, n, want);
         out += (out.empty() ? "" : "; ") + std::string(buf);
-    }
+    };
+    for (std::size_t i = 0; i < 2; ++i) check(100 + static_cast<int>(i), m.actuators[i].steps_per_unit, m.actuators[i].name);
+    if (m.pen.kind == motion::PenKind::z_axis) check(102, m.pen.z_steps_per_mm, "the pen's z axis");
     return out;
 }
 
@@ -250,9 +261,14 @@ void run_plot(const PlotOptions& o) {
         throw InputError("--resume: set-point (arm) plots cannot be resumed: the framed protocol acknowledges receipt, "
                          "not execution; plot again from the start");
     }
+    if (!o.sim_settings.empty() && port != "sim:grbl") {
+        // A real device's settings are its own: plot never writes them.
+        throw InputError("--sim-setting: only for --port sim:grbl (the simulator's firmware settings), not " + port);
+    }
     ConnectOptions co;
     co.baud = o.baud;
     co.wait_for_device = o.wait_for_device;
+    co.sim_settings = o.sim_settings;
     const std::unique_ptr<Connection> conn = connect_device(port, m, co);
     Connection& c = *conn;
     if (adopt) {
@@ -276,8 +292,10 @@ void run_plot(const PlotOptions& o) {
         m.gcode.junction_deviation = get(11, m.gcode.junction_deviation);
         m.actuators[0].steps_per_unit = get(100, m.actuators[0].steps_per_unit);
         m.actuators[1].steps_per_unit = get(101, m.actuators[1].steps_per_unit);
-        std::cerr << "ductus: adopted the firmware's limits ($100/$101 steps/mm, $110/$111 rate, $120/$121 acceleration, $11 junction "
-                     "deviation)\n";
+        const bool z_pen = m.pen.kind == motion::PenKind::z_axis;
+        if (z_pen) m.pen.z_steps_per_mm = get(102, m.pen.z_steps_per_mm);
+        std::cerr << "ductus: adopted the firmware's limits (" << (z_pen ? "$100/$101/$102" : "$100/$101")
+                  << " steps/mm, $110/$111 rate, $120/$121 acceleration, $11 junction deviation)\n";
         program = load_plot_program(o.input, m, o.layout, o.geometry);
         journal_path = choose_journal(o, program);
     }
@@ -384,6 +402,7 @@ void run_plot(const PlotOptions& o) {
         job.options.check_first = o.check;
         job.options.continue_on_error = o.continue_on_error;
         job.options.send_response = o.send_response;
+        job.options.send_response_lines = o.send_response_lines;
         job.options.reply_timeout_s = o.timeout_s;
         job.options.connect_timeout_s = o.connect_timeout_s;
         job.options.unlock_alarm = o.unlock;
@@ -397,6 +416,21 @@ void run_plot(const PlotOptions& o) {
     bar.finish();
     std::signal(SIGINT, SIG_DFL);
     std::signal(SIGTERM, SIG_DFL);
+    const bool grbl = program.protocol != "setpoints" && program.protocol != "ebb";
+    const std::string occupancy_note = r.buffer_reported ? "no status report with a block queued fell within the drawing"
+                                                         : "the device's status reports carry no Bf: field (GRBL: $10 without bit 1, "
+                                                           "buffer data; $10=3 reports MPos and buffer data)";
+    if (grbl && r.lines_sent > 0) {
+        if (r.planner) {
+            char buf[200];
+            std::snprintf(buf, sizeof buf, "ductus: planner: %.1f of %d blocks queued on average, >= %d in %.0f %% of %zu status reports, least %d\n",
+                          r.planner->mean_used, r.planner->capacity, r.planner->threshold, 100.0 * r.planner->fraction_at_least_threshold,
+                          r.planner->samples, r.planner->min_used);
+            std::cerr << buf;
+        } else {
+            std::cerr << "ductus: planner occupancy not measured: " << occupancy_note << "\n";
+        }
+    }
     if (o.json) {
         nlohmann::json j = {{"lines_sent", r.lines_sent}, {"ok", r.ok},           {"errors", r.errors},
                             {"alarms", r.alarms},         {"duration_s", r.duration_s}, {"estimated_s", r.estimated_s},
@@ -407,6 +441,21 @@ void run_plot(const PlotOptions& o) {
                             {"pauses_planned", program.pauses.size()},
                             {"pen_changes", r.pen_changes}};
         if (!r.failure.empty()) j["failure"] = r.failure;
+        if (grbl) {
+            if (r.planner) {
+                const drivers::PlannerOccupancy& p = *r.planner;
+                j["planner_occupancy"] = {{"samples", p.samples},
+                                          {"capacity_blocks", p.capacity},
+                                          {"threshold_blocks", p.threshold},
+                                          {"mean_blocks_used", p.mean_used},
+                                          {"min_blocks_used", p.min_used},
+                                          {"fraction_at_least_threshold", p.fraction_at_least_threshold},
+                                          {"min_rx_free_bytes", p.min_rx_free}};
+            } else {
+                j["planner_occupancy"] = nullptr;
+                j["planner_occupancy_note"] = occupancy_note;
+            }
+        }
         if (!link_json.is_null()) j["link"] = link_json;
         if (auto* a = dynamic_cast<sim::SimArm*>(c.device.get())) {
             // What the arm executed: every set-point once, in order, is what the framed link promises.
@@ -462,7 +511,18 @@ void setup_plot(CLI::App& root) {
     cmd->add_flag("--continue-on-error", o->continue_on_error, "Keep streaming after error:N (default: stop safely)");
     cmd->add_flag("--adopt-settings", o->adopt_settings, "Read the firmware's $$ first and plan with its rates, accelerations and junction deviation");
     cmd->add_flag("--unlock", o->unlock, "GRBL: send $X if the controller is locked in Alarm at connect (after an alarm, or homing enabled but not run); its position must be right");
-    cmd->add_flag("--send-response", o->send_response, "One line at a time instead of character counting");
+    CLI::Option* send_response = cmd->add_flag(
+        "--send-response", o->send_response,
+        "One line at a time instead of character counting: each line goes out the moment the previous one is answered, never "
+        "two awaiting an answer (for links or firmware that cannot take character counting)");
+    cmd->add_option("--send-response-lines", o->send_response_lines,
+                    "With --send-response: up to N lines awaiting their answers (default 1), each still within GRBL's 127-byte "
+                    "count; 2 keeps GRBL's parser busy while an answer and the next line are on the wire")
+        ->needs(send_response)
+        ->check(CLI::Range(std::size_t{1}, std::size_t{64}));
+    cmd->add_option("--sim-setting", o->sim_settings,
+                    "sim:grbl: start the simulated firmware with setting N=V (repeatable), e.g. 10=3 for buffer data (Bf:) in its "
+                    "status reports");
     cmd->add_option("--timeout", o->timeout_s, "Seconds of silence from the device before giving up")->capture_default_str()->check(CLI::PositiveNumber);
     cmd->add_option("--connect-timeout", o->connect_timeout_s, "Seconds to wait for the device to answer at all")->capture_default_str()->check(CLI::PositiveNumber);
     cmd->add_option("--wait-for-device", o->wait_for_device, "Wait up to this many seconds for the device to be plugged in")->check(CLI::NonNegativeNumber);
@@ -473,7 +533,9 @@ void setup_plot(CLI::App& root) {
         ->check(CLI::IsMember({"prompt", "skip"}));
     add_layout_flags(cmd, o->layout);
     add_geometry_flags(cmd, o->geometry);
-    cmd->add_flag("--json", o->json, "Print a JSON summary (lines_sent, ok, errors, alarms, duration_s, estimated_s)");
+    cmd->add_flag("--json", o->json,
+                  "Print a JSON summary (lines_sent, ok, errors, alarms, duration_s, estimated_s; GRBL: planner_occupancy from the "
+                  "status reports' Bf: field, null with planner_occupancy_note when $10 does not report it)");
     cmd->callback([o] { run_plot(*o); });
 }
 

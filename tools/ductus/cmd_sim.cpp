@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <iostream>
 #include <memory>
+#include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -43,6 +45,7 @@ struct ServeOptions {
     std::string protocol = "framed";
     bool homing = false;
     bool json = false;
+    std::vector<std::string> settings;  ///< grbl: N=V
 };
 
 void run_serve(const ServeOptions& o) {
@@ -51,11 +54,13 @@ void run_serve(const ServeOptions& o) {
     sim::SimGrbl* grbl = nullptr;
     sim::SimEbb* ebb = nullptr;
     const bool want_log = !o.log.empty();
+    if (o.kind != "grbl" && !o.settings.empty()) throw InputError("--setting: only the grbl simulator has GRBL settings");
     if (o.kind == "grbl") {
         const motion::MachineProfile m = motion::load_machine(o.machine.empty() ? "grbl-servo" : o.machine);
         sim::SimGrblOptions go = sim::grbl_options_for(m);
         go.log = want_log;
         if (o.homing) go.settings.values[22] = 1.0;  // boots locked in Alarm until $H or $X, as GRBL does
+        sim::apply_setting_overrides(go.settings, o.settings, "--setting");
         auto d = std::make_unique<sim::SimGrbl>(go);
         grbl = d.get();
         device = std::move(d);
@@ -209,6 +214,9 @@ void setup_sim(CLI::App& root) {
     serve->add_option("--protocol", so->protocol, "arm: framed (firmware_link's binary frames) or line (checksummed text)")
         ->capture_default_str()->check(CLI::IsMember({"framed", "line"}));
     serve->add_flag("--homing", so->homing, "grbl: homing enabled ($22=1): the device starts locked in Alarm until $H or $X");
+    serve->add_option("--setting", so->settings,
+                      "grbl: start with firmware setting N=V (repeatable), as if written with $N=V, e.g. 10=3 for buffer data (Bf:) "
+                      "in the status reports");
     serve->add_flag("--json", so->json, "Print a JSON summary on exit (with grbl, its final state)");
     serve->callback([so] { run_serve(*so); });
 

@@ -25,8 +25,10 @@ std::unique_ptr<sim::Device> make_simulator(const std::string& kind, const motio
         sim::SimGrblOptions so = sim::grbl_options_for(m);  // configured as the profile says the real firmware is
         so.log = o.sim_log;
         so.log_rate_hz = o.sim_log_rate_hz;
+        sim::apply_setting_overrides(so.settings, o.sim_settings, "--sim-setting");
         return std::make_unique<sim::SimGrbl>(so);
     }
+    if (!o.sim_settings.empty()) throw InputError("--sim-setting: only sim:grbl has GRBL settings, not sim:" + kind);
     if (kind == "ebb") {
         if (!ebb) throw InputError("--port sim:ebb: " + speaks + "; use sim:" + (arm ? "arm" : "grbl"));
         sim::SimEbbOptions so = sim::ebb_options_for(m);

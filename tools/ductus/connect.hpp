@@ -5,6 +5,7 @@
 // for the device to be plugged in (libusb hot-plug where it works, polling otherwise).
 #include <memory>
 #include <string>
+#include <vector>
 
 #include "ductus/drivers/loopback.hpp"
 #include "ductus/drivers/transport.hpp"
@@ -19,6 +20,7 @@ struct ConnectOptions {
     double wait_for_device = -1;    ///< seconds to wait for the port to appear (< 0: not at all)
     bool sim_log = true;            ///< simulators keep a motion log (a long studio session turns it off)
     double sim_log_rate_hz = 1000;
+    std::vector<std::string> sim_settings;  ///< sim:grbl only: `N=V` firmware settings to start with (e.g. 10=3)
 };
 
 /// A transport and the clock it runs on (virtual for the simulators).

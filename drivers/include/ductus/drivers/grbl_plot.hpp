@@ -63,6 +63,43 @@ struct GrblPlotJob {
     std::vector<PlotPause> pauses;
 };
 
+/// How full GRBL's planner stayed while drawing, from the `Bf:` field of its 5 Hz status reports
+/// (present when `$10` has bit 1, buffer data, set).
+struct PlannerOccupancy {
+    /// Reports counted: Run, from the first to the last with a block queued, not while GRBL empties its
+    /// planner on purpose (a pen command, a dwell or a pause awaiting its answer, the program's end).
+    std::size_t samples = 0;
+    int capacity = 0;             ///< blocks: the most ever reported free (an idle GRBL 1.1 reports 15)
+    int threshold = 0;            ///< capacity − 3 (12 on GRBL 1.1)
+    double mean_used = 0;         ///< blocks queued, mean over the samples
+    int min_used = 0;
+    double fraction_at_least_threshold = 0;  ///< share of the samples with ≥ threshold blocks queued
+    int min_rx_free = 0;          ///< receive buffer bytes free, the least reported
+};
+
+/// Collects the status reports of a plot and computes PlannerOccupancy from their `Bf:` fields.
+class PlannerOccupancyMeter {
+public:
+    /// A status report received while the program streams; `draining`: GRBL was emptying its
+    /// planner on purpose (link::GrblStreamer::planner_draining), so the report does not count.
+    void add(const link::GrblStatus& s, bool draining = false);
+    /// A report that only tells the capacity (e.g. the one at connect, with the planner empty).
+    void note_capacity(const link::GrblStatus& s);
+    /// Whether any report carried `Bf:`.
+    [[nodiscard]] bool reported() const { return reported_; }
+    /// nullopt without `Bf:` reports or when none fell within the drawing.
+    [[nodiscard]] std::optional<PlannerOccupancy> result() const;
+
+private:
+    struct Sample {
+        int free = 0, rx_free = 0;
+        bool counted = false;  ///< Run and not draining on purpose
+    };
+    std::vector<Sample> samples_;
+    int capacity_ = 0;
+    bool reported_ = false;
+};
+
 struct PlotResult {
     std::size_t lines_sent = 0, ok = 0, errors = 0, alarms = 0;
     double duration_s = 0, estimated_s = 0;
@@ -75,6 +112,8 @@ struct PlotResult {
     std::optional<link::ResumePoint> stopped_at;
     link::GrblSettings settings;
     std::vector<std::string> warnings;
+    std::optional<PlannerOccupancy> planner;  ///< GRBL with `Bf:` in its status reports ($10 bit 1)
+    bool buffer_reported = false;             ///< any status report carried `Bf:`
 };
 
 /// Connects and returns one status report once the device is at rest (its position, state, spindle).

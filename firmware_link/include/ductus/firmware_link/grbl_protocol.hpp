@@ -52,6 +52,11 @@ std::string grbl_canonical_length_text(std::string_view line);
 /// `$` system commands (EEPROM writes `$N=v`, `$RST=`, `$C`, `$X`, `$H`), G10 L2/L20, G28.1, G30.1.
 bool grbl_is_synchronous(std::string_view line);
 
+/// Whether GRBL 1.1 empties its planner before it answers this line: spindle (M3/M4/M5) and coolant
+/// (M7/M8/M9) changes, G4 dwells, program pauses and ends (M0/M1/M2/M30). While such a line awaits
+/// its answer, the planner drains on purpose, whatever the link does.
+bool grbl_empties_planner(std::string_view line);
+
 using GrblSettings = std::map<int, double>;
 
 }  // namespace ductus::link

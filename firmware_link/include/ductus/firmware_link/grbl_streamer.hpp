@@ -24,6 +24,9 @@ public:
 struct GrblStreamerOptions {
     std::size_t rx_buffer_size = 128;  ///< GRBL's serial receive buffer; at most size − 1 bytes in flight
     bool send_response = false;        ///< one line at a time, waiting for its answer
+    /// With send_response: at most this many lines awaiting their answers (1: strictly one at a time),
+    /// each still within the character count. Every line goes out the moment one is answered.
+    std::size_t send_response_lines = 1;
     bool continue_on_error = false;    ///< keep streaming after `error:N`
     bool check_first = false;          ///< run everything in `$C` check mode first; stream only if clean
     bool read_settings = true;         ///< `$$` after connecting
@@ -94,6 +97,9 @@ public:
     [[nodiscard]] const GrblSettings& settings() const { return settings_; }
     [[nodiscard]] const std::optional<GrblStatus>& last_status() const { return last_status_; }
     [[nodiscard]] const std::string& version() const { return version_; }
+    /// GRBL is emptying its planner on purpose: a line that makes it (grbl_empties_planner) awaits
+    /// its answer, or every program line has been sent.
+    [[nodiscard]] bool planner_draining() const;
     /// Idle reported for a status query sent after every line was acknowledged.
     [[nodiscard]] bool idle_confirmed() const { return idle_confirmed_; }
 

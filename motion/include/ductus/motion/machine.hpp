@@ -76,6 +76,7 @@ struct PenMechanism {
     double down = 0.0;        ///< same for pen down
     double z_feed = 600.0;    ///< mm/min, Z pen only
     double z_acceleration = 100.0;  ///< mm/s², Z pen only: the firmware's Z acceleration ($122)
+    double z_steps_per_mm = 0.0;    ///< Z pen only: the firmware's Z steps/mm ($102); 0 = not known, not checked
     double lift_s = 0.15;     ///< settle time after lifting (s)
     double lower_s = 0.15;    ///< settle time after lowering (s)
     double servo_rate = 0.0;  ///< EBB: SC,11/SC,12 servo rate (0 = firmware default)
