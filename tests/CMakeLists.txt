@@ -24,6 +24,11 @@ foreach(module planner motion firmware_link drivers sim tools)
     # a pass can leave them out: ctest -LE training (scripts/sanitize.sh, SANITIZE_CTEST_ARGS).
     set(training_tests FALSE)
     foreach(source ${sources})
+      # ctest cuts test names at ';' (a CMake list separator): such a test would silently never run.
+      file(STRINGS ${source} unsplittable REGEX "TEST_CASE\\(\"[^\"]*;")
+      if(unsplittable)
+        message(FATAL_ERROR "${source}: a TEST_CASE name contains ';', which ctest cannot run: ${unsplittable}")
+      endif()
       file(STRINGS ${source} tagged REGEX "\\[(train|slow|oneshot)\\]")
       if(tagged)
         set(training_tests TRUE)

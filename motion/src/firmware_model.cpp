@@ -82,7 +82,8 @@ FirmwareLimits firmware_limits(const MachineProfile& m) {
     f.junction_deviation = m.gcode.junction_deviation;
     f.lookahead_blocks = static_cast<std::size_t>(std::max(1, m.gcode.planner_blocks));
     if (m.kinematics.kind == KinematicsKind::cartesian)
-        f.steps_per_mm = {m.actuators[0].steps_per_unit, m.actuators[1].steps_per_unit, 0.0};
+        f.steps_per_mm = {m.actuators[0].steps_per_unit, m.actuators[1].steps_per_unit,
+                          m.pen.kind == PenKind::z_axis ? m.pen.z_steps_per_mm : 0.0};
     f.min_step_rate = m.gcode.min_step_rate;
     return f;
 }

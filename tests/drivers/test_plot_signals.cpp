@@ -68,7 +68,7 @@ void run_interrupted(int sig, const std::string& expect) {
 
 }  // namespace
 
-TEST_CASE("Ctrl-C pauses with a prompt; abort stops safely and the journal resumes the plot") {
+TEST_CASE("Ctrl-C pauses with a prompt, abort stops safely and the journal resumes the plot") {
     run_interrupted(SIGINT, "aborted by the user");
 }
 

@@ -122,7 +122,7 @@ TEST_CASE("a device that stops answering on a pty ends with a timeout error, exi
     CHECK(std::filesystem::exists(gcode + ".journal"));
 }
 
-TEST_CASE("ductus plot on the in-process simulator reports the JSON summary; errors exit 1") {
+TEST_CASE("ductus plot on the in-process simulator reports the JSON summary, errors exit 1") {
     test::TempDir dir;
     auto program = test::random_plot_program(13, 3, 6);
     std::string gcode = write_program(dir, program);

@@ -66,7 +66,7 @@ TEST_CASE("line length and synchronous commands follow GRBL's rules") {
     CHECK_FALSE(grbl_is_synchronous("G1 X1 F100"));
 }
 
-TEST_CASE("modal state follows positions, pen and feed; the resume preamble restores them") {
+TEST_CASE("modal state follows positions, pen and feed, the resume preamble restores them") {
     const std::vector<std::string> lines = {"G21 G90", "M5", "G0 X10 Y10", "M3 S1000", "G4 P0.15",
                                             "G1 X20 Y10 F1200", "G1 X20 Y20", "M5", "G0 X0 Y0"};
     const auto st = gcode_states(lines);

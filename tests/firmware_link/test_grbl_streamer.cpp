@@ -73,7 +73,7 @@ TEST_CASE("send-response mode keeps one line in flight") {
     CHECK(max_lines_bytes <= longest);
 }
 
-TEST_CASE("an error stops the stream by default and is named; continue-on-error goes on") {
+TEST_CASE("an error stops the stream by default and is named, continue-on-error goes on") {
     auto program = test::random_plot_program(3, 4);
     program[10] = "G1 BAD X1";
     for (const bool go_on : {false, true}) {

@@ -98,7 +98,7 @@ TEST_CASE("placement maps drawing → page → machine consistently", "[motion][
     CHECK(f.to_machine.apply({30, 60}).y < f.to_machine.apply({30, 10}).y);
 }
 
-TEST_CASE("a page that fits only turned is turned; samples within the slack are not refused", "[motion][page]") {
+TEST_CASE("a page that fits only turned is turned, samples within the slack are not refused", "[motion][page]") {
     const MachineProfile m = preset("axidraw");  // 300 × 218
     PageOptions o;
     o.fit = Fit::none;

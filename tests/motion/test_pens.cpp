@@ -54,7 +54,7 @@ TEST_CASE("a pen table matches layers by listed name or number, then colour, the
     CHECK_THAT(sections[1].message, Contains("insert pen 2 (fine black, layer '2 hatch')"));
 }
 
-TEST_CASE("a layer's '!' pauses with the same pen; +H and +D are the section's", "[motion][pens]") {
+TEST_CASE("a layer's '!' pauses with the same pen, +H and +D are the section's", "[motion][pens]") {
     const std::vector<LayerInfo> layers{layer("1", "#000000"), layer("!2+H70+D250", "#000000")};
     const auto sections = layer_sections(layers, assign_pens(layers, {}));
     REQUIRE(sections.size() == 2);

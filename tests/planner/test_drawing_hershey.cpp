@@ -89,7 +89,7 @@ TEST_CASE("Hershey text: line breaks, unknown characters, empty text", "[drawing
     CHECK_THROWS_AS(hershey_text("a", opt), InputError);
 }
 
-TEST_CASE("Hershey entries may wrap over lines; malformed entries are named", "[drawing][hershey][errors]") {
+TEST_CASE("Hershey entries may wrap over lines, malformed entries are named", "[drawing][hershey][errors]") {
     // Two glyphs (space, '!'); the second wrapped after its third pair.
     const std::string font = "12345  1JZ\n"
                              "12345  9MWRFRT RRYQ\nZR[SZRY\n";

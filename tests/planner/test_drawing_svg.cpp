@@ -332,7 +332,7 @@ TEST_CASE("SVG basic shapes", "[drawing][svg]") {
     CHECK(max_corner_err < 1e-9);
 }
 
-TEST_CASE("SVG hidden content is ignored; use instantiates definitions", "[drawing][svg]") {
+TEST_CASE("SVG hidden content is ignored, use instantiates definitions", "[drawing][svg]") {
     const Trace t = svg(page(R"~(<defs><path id="p" d="M0 0 L1 0"/></defs>
         <title>t</title><text x="5" y="5">hello</text>
         <path d="M0 0 L5 5" display="none"/>

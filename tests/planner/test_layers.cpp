@@ -64,7 +64,7 @@ TEST_CASE("colours are read as plotter files write them", "[planner][layers]") {
     CHECK(colour_name("#123456") == "#123456");
 }
 
-TEST_CASE("the SVG reader puts each stroke in its Inkscape layer; sublayers belong to the outer one", "[planner][layers]") {
+TEST_CASE("the SVG reader puts each stroke in its Inkscape layer, sublayers belong to the outer one", "[planner][layers]") {
     const Trace t = read_svg_text(kLayered);
     // Outside, "2 outline", "% notes" (documentation, no strokes), "!1+S25 fill"; the hidden layer is a warning.
     REQUIRE(t.layers.size() == 4);

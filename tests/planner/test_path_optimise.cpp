@@ -150,7 +150,7 @@ TEST_CASE("optimise_paths never has more pen-downs or pen-up travel than the fil
     CHECK(st.travel_after == 0.0);
 }
 
-TEST_CASE("a line cut into shuffled, reversed pieces becomes one stroke; T-junctions are deterministic", "[path_optimise]") {
+TEST_CASE("a line cut into shuffled, reversed pieces becomes one stroke, T-junctions are deterministic", "[path_optimise]") {
     std::mt19937 rng(5);
     std::vector<Line> pieces;
     for (int i = 0; i < 2000; ++i) pieces.push_back({{0.1 * i, std::sin(0.01 * i)}, {0.1 * (i + 1), std::sin(0.01 * (i + 1))}});
@@ -196,7 +196,7 @@ TEST_CASE("the whole result is deterministic for the same input", "[path_optimis
     }
 }
 
-TEST_CASE("duplicates are dropped, same or reversed or within the tolerance; near ones outside it are kept", "[path_optimise]") {
+TEST_CASE("duplicates are dropped, same or reversed or within the tolerance, near ones outside it are kept", "[path_optimise]") {
     const Line base{{0, 0}, {10, 0}, {10, 10}};
     auto shifted = [](Line l, Vec2 d) {
         for (Vec2& p : l) p += d;
@@ -259,7 +259,7 @@ TEST_CASE("reloop starts a closed path at the vertex nearest the pen", "[path_op
     CHECK(with.travel_after < without.travel_after - 1.0);
 }
 
-TEST_CASE("min_length drops short paths after joining; simplify stays within its distance", "[path_optimise]") {
+TEST_CASE("min_length drops short paths after joining, simplify stays within its distance", "[path_optimise]") {
     PathOptimiseOptions o;
     o.min_length = 1.0;
     PathOptimiseStats st;

@@ -64,7 +64,7 @@ std::vector<double> reconstruct_folder(const fs::path& dir, std::size_t& empty) 
 
 }  // namespace
 
-TEST_CASE("every GML tag reconstructs; median SNR_t >= 20 dB; the empty tag says so", "[reconstruct][data]") {
+TEST_CASE("every GML tag reconstructs, median SNR_t >= 20 dB, the empty tag says so", "[reconstruct][data]") {
     std::size_t empty = 0;
     const auto snr = reconstruct_folder(kData / "gml", empty);
     CHECK(empty == 1);
@@ -75,7 +75,7 @@ TEST_CASE("every GML tag reconstructs; median SNR_t >= 20 dB; the empty tag says
     CHECK_THROWS_WITH(reconstruct(Trace{}), Contains("no pen-down strokes"));
 }
 
-TEST_CASE("every handwritten letter reconstructs; median SNR_t >= 20 dB per writer", "[reconstruct][data]") {
+TEST_CASE("every handwritten letter reconstructs, median SNR_t >= 20 dB per writer", "[reconstruct][data]") {
     for (const char* writer : {"jules", "max"}) {
         std::size_t empty = 0;
         const auto snr = reconstruct_folder(kData / "handwriting" / writer, empty);

@@ -128,7 +128,7 @@ TEST_CASE("dense noisy traces reconstruct to their underlying shape", "[reconstr
     CHECK(r.plan.gestures[0].strokes.size() < 30);  // noise does not become hundreds of strokes
 }
 
-TEST_CASE("single points become tiny valid gestures; short strokes work", "[reconstruct][edge]") {
+TEST_CASE("single points become tiny valid gestures, short strokes work", "[reconstruct][edge]") {
     const ReconstructionResult r = reconstruct(trace_of({{{0, 0}, {50, 0}}, {{10, 10}}, {{20, 20}, {20, 20}}, {{30, 30}, {30, 30.000001}}}));
     REQUIRE(r.plan.gestures.size() == 4);
     REQUIRE_NOTHROW(validate(r.plan));

@@ -229,7 +229,7 @@ TEST_CASE("SVG dashes become separate strokes along the pattern", "[svg][dash]")
     }
 }
 
-TEST_CASE("SVG dash offsets shift the pattern; negative offsets wrap", "[svg][dash]") {
+TEST_CASE("SVG dash offsets shift the pattern, negative offsets wrap", "[svg][dash]") {
     const Trace t = dashed_line(100, R"(stroke-dasharray="10,5" stroke-dashoffset="5")");
     check_lengths_px(t, {5, 10, 10, 10, 10, 10, 10});
     check_values(starts_px(t), {0, 10, 25, 40, 55, 70, 85}, 1.0);

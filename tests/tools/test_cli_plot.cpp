@@ -73,7 +73,7 @@ TEST_CASE("plot times an EBB file from its commands, as the compiler planned it"
     CHECK(nlohmann::json::parse(s.out)["lines"].get<long>() == rep["commands"].get<long>());
 }
 
-TEST_CASE("plot times hand-written EBB commands; CRLF, LF and CR endings all plot", "[cli][plot][ebb]") {
+TEST_CASE("plot times hand-written EBB commands, CRLF, LF and CR endings all plot", "[cli][plot][ebb]") {
     TempDir dir;
     const motion::MachineProfile m = motion::preset("axidraw");
     // SP without a delay lasts the profile's settle time; LM its 25 kHz ticks (40 steps at 1/128

@@ -129,7 +129,7 @@ TEST_CASE("replay --timing sigma uses the reconstruction's timing", "[cli][repla
     CHECK(grbl["fidelity"]["pen_down_runs"] == 2);
 }
 
-TEST_CASE("replay --timing stylised uses a DPP; bad usage exits 2", "[cli][replay]") {
+TEST_CASE("replay --timing stylised uses a DPP, bad usage exits 2", "[cli][replay]") {
     Take take;
     // A tiny style model, trained on the take's own reconstruction (enough to exercise the path).
     const Plan plan = reconstruct(read_drawing_file(take.gml)).plan;

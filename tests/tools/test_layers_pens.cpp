@@ -194,7 +194,7 @@ TEST_CASE("on the AxiDraw, paths are joined and ordered: no more pen-downs than 
     }
 }
 
-TEST_CASE("group by colour gives a pen per stroke colour; a pen table names and orders the pens", "[cli][layers][pens]") {
+TEST_CASE("group by colour gives a pen per stroke colour, a pen table names and orders the pens", "[cli][layers][pens]") {
     TempDir dir;
     const std::string pens = dir.file("pens.json");
     {
@@ -218,7 +218,7 @@ TEST_CASE("group by colour gives a pen per stroke colour; a pen table names and 
     CHECK_THAT(bad.err, Contains("none.json"));
 }
 
-TEST_CASE("plot stops at each pen change; --pen-change skip goes on and reports them", "[cli][plot][layers]") {
+TEST_CASE("plot stops at each pen change, --pen-change skip goes on and reports them", "[cli][plot][layers]") {
     TempDir dir;
     const std::string svg = dir.file("cmyk.svg");
     std::filesystem::copy_file(kCmyk, svg);

@@ -258,7 +258,7 @@ TEST_CASE("content not drawn as shown is reported, and --strict refuses it", "[c
     CHECK_THAT(text_only.err, Contains("text"));
 }
 
-TEST_CASE("paths that continue one another are drawn without lifting the pen; --no-join keeps the file's lifts", "[cli][page][path_order]") {
+TEST_CASE("paths that continue one another are drawn without lifting the pen, --no-join keeps the file's lifts", "[cli][page][path_order]") {
     TempDir dir;
     const std::string in = dir.file("chain.svg");
     std::ofstream(in) << R"(<svg xmlns="http://www.w3.org/2000/svg" width="100mm" height="100mm" viewBox="0 0 100 100">
@@ -272,7 +272,7 @@ TEST_CASE("paths that continue one another are drawn without lifting the pen; --
     CHECK(decode_ebb(slurp(dir.file("j.ebb"))).size() == 2);
     CHECK(joined["gestures"] == 2);
     REQUIRE(joined["notes"].size() == 1);
-    CHECK_THAT(joined["notes"][0].get<std::string>(), Contains("4 paths joined"));
+    CHECK_THAT(joined["notes"][0].get<std::string>(), Contains("4 paths drawn as 2 pen-down strokes"));
     compile_json(in + " --machine axidraw --no-join -o " + dir.file("n.ebb"));
     CHECK(decode_ebb(slurp(dir.file("n.ebb"))).size() == 4);
     // Either way the plot is the drawing.

@@ -23,7 +23,7 @@ const std::string kTiny = " --augment 12 --layers 1 --hidden 16 --mixtures 3 --s
 
 }  // namespace
 
-TEST_CASE("train dpp and stylise from the command line; same seed, byte-identical plan", "[rmdn][cli]") {
+TEST_CASE("train dpp and stylise from the command line, same seed, byte-identical plan", "[rmdn][cli]") {
     TempDir dir;
     const std::string model = dir.file("style.dpp");
     CommandResult r = run_ductus("train dpp " + kLetter + " -o " + model + kTiny + " --json");

@@ -68,7 +68,7 @@ json plot_until(int port, const std::vector<std::string>& states, double timeout
 
 }  // namespace
 
-TEST_CASE("studio serves its page and config; trajectory, stylise, compile and load match the libraries", "[studio]") {
+TEST_CASE("studio serves its page and config, trajectory, stylise, compile and load match the libraries", "[studio]") {
     TempDir dir;
     const std::string model_path = write_model(dir);
     StudioProcess studio({"--model", model_path, "--machine", "grbl-servo", "--port", "sim:grbl", "--sim-speed", "0"});
