@@ -2,10 +2,13 @@
 // simulators, compared with the planned machine timeline.
 #include <catch2/catch.hpp>
 
+#include <array>
 #include <cmath>
+#include <sstream>
 #include <string>
 
 #include "ductus/motion/compile.hpp"
+#include "ductus/motion/firmware_model.hpp"
 #include "ductus/planner/plan_json.hpp"
 #include "ductus/planner/trajectory.hpp"
 #include "ductus/sim/dry_run.hpp"
@@ -100,6 +103,83 @@ TEST_CASE("A ΣΛ drawing compiled for GRBL runs on SimGrbl along the planned pa
         const sim::DryRunResult m = sim::dry_run(c.program.text(), sim::ProgramKind::gcode, c.machine, {});
         CHECK(m.fidelity.duration_ratio == Approx(1.0).epsilon(0.005));
         CHECK(m.fidelity.shape_error <= 0.03);
+    }
+}
+
+namespace {
+
+// A ΣΛ gesture whose lognormals have long, slow onsets and tails: stretched to the machine's
+// limits, much of it moves slower than GRBL's AVR can step (≈ 30.5 steps/s on the busiest axis).
+constexpr const char* kSlowTails = R"({"format": "ductus-plan", "version": 1, "gestures": [
+  {"targets": [[10, 10], [30, 18], [18, 30]],
+   "strokes": [{"dt": 0, "theta": 0.3, "T": 0.8, "Ac": 0.85}, {"dt": 0.4, "theta": -0.4, "T": 0.8, "Ac": 0.85}]}]})";
+
+/// Pen-down G1 lines whose feed lies below the firmware's step-rate floor for their direction.
+std::size_t lines_below_floor(const std::string& text, const motion::MachineProfile& m) {
+    const motion::FirmwareLimits lim = motion::firmware_limits(m);
+    std::array<double, 3> at{m.home.x, m.home.y, m.pen.kind == motion::PenKind::z_axis ? m.pen.up : 0.0};
+    bool down = false;
+    double feed = 0.0;
+    std::size_t below = 0;
+    std::istringstream lines(text);
+    std::string line;
+    while (std::getline(lines, line)) {
+        if (line.rfind("M3 S", 0) == 0) down = std::stod(line.substr(4)) == m.pen.down;
+        if (line.rfind("M5", 0) == 0) down = false;
+        if (line.rfind("G1 ", 0) != 0) continue;
+        std::array<double, 3> to = at;
+        std::istringstream words(line.substr(3));
+        std::string w;
+        while (words >> w) {
+            const double v = std::stod(w.substr(1));
+            if (w[0] == 'X') to[0] = v;
+            if (w[0] == 'Y') to[1] = v;
+            if (w[0] == 'Z') to[2] = v;
+            if (w[0] == 'F') feed = v / 60.0;
+        }
+        if (m.pen.kind == motion::PenKind::z_axis && to[2] != at[2]) down = to[2] == m.pen.down;
+        const motion::FirmwareBlock b = motion::firmware_block(at, to, lim);
+        if (down && b.length > 0.0 && to[2] == at[2] && feed < b.min_speed * (1.0 - 1e-9)) ++below;
+        at = to;
+    }
+    return below;
+}
+
+}  // namespace
+
+TEST_CASE("A ΣΛ plan with long, slow tails keeps the plan's clock on SimGrbl, though GRBL cannot step that slowly", "[sim][e2e][grbl]") {
+    const Trajectory input = sample_plan(parse_plan(kSlowTails, "tails"), 1000.0);
+    sim::DryRunOptions grid;
+    grid.grid_hz = 200.0;  // the gesture lasts over a minute on the machine clock
+    for (const char* machine : {"grbl-servo", "grbl-z"}) {
+        INFO(machine);
+        const motion::MachineProfile m = motion::preset(machine);
+        REQUIRE(m.gcode.min_step_rate == Approx(16e6 / 524280.0));
+        const motion::CompileOptions options;
+        motion::ProgramReport report;
+        const motion::Program program = motion::compile(input, m, motion::OutputFormat::gcode, options, &report);
+        const Trajectory planned = motion::plan_timeline(input, m, options, grid.grid_hz).trajectory;
+        const std::string text = program.text();
+        // Chords slower than the floor became a dwell and one G1 at or above it.
+        CHECK(report.firmware_floor_lines > 0);
+        CHECK(report.firmware_timing_error_s < 0.015);
+        CHECK(lines_below_floor(text, m) == 0);
+        const sim::DryRunResult r = sim::dry_run(text, sim::ProgramKind::gcode, m, grid, planned);
+        CHECK(r.errors == 0);
+        CHECK(r.fidelity.duration_s == Approx(report.duration_s).epsilon(0.01));
+        // (No time offset is fitted here: the first line's time on the wire shifts everything by
+        // ~10 ms, which the fast pen-up travel makes count; with the offset fitted it is ≤ 0.065.)
+        CHECK(r.fidelity.shape_error <= 0.1);
+        CHECK(r.fidelity.path_deviation_mm <= 0.05);
+
+        // Emitted as if the firmware could step that slowly, the same plan runs ahead of its clock.
+        motion::MachineProfile unaware = m;
+        unaware.gcode.min_step_rate = 0.0;
+        const std::string naive = motion::compile(input, unaware, motion::OutputFormat::gcode, options, nullptr).text();
+        CHECK(lines_below_floor(naive, m) > 5);
+        const sim::DryRunResult n = sim::dry_run(naive, sim::ProgramKind::gcode, m, grid, planned);
+        CHECK(n.fidelity.duration_s < 0.97 * report.duration_s);
+        CHECK(n.fidelity.speed_error > 2.0 * r.fidelity.speed_error);
     }
 }
 
