@@ -212,3 +212,37 @@ TEST_CASE("feeds rise and fall with the ΣΛ speed and respect the machine's lim
     }
     CHECK(p.commands.back().text == "M2");
 }
+
+TEST_CASE("the firmware model runs a block slower than GRBL's step-rate floor at the floor", "[motion][gcode][firmware]") {
+    const MachineProfile m = preset("grbl-servo");
+    const FirmwareLimits lim = firmware_limits(m);
+    const double rate = 16e6 / 524280.0;  // AMASS on a 16 MHz AVR: steps/s on the busiest axis
+    REQUIRE(lim.min_step_rate == Approx(rate));
+    CHECK(firmware_floor_speed(lim, {1.0, 0.0, 0.0}) == Approx(rate / 80.0));
+    const double d = std::sqrt(0.5);
+    CHECK(firmware_floor_speed(lim, {d, d, 0.0}) == Approx(rate / (80.0 * d)));  // both axes step: the path is faster
+    // The issue's line: one step at 2.16 mm/min, planned 0.35 s, runs one step's time at the floor.
+    std::vector<FirmwareBlock> run{firmware_block({0.0, 0.0, 0.0}, {0.0125, 0.0, 0.0}, lim)};
+    run[0].feed = 2.16 / 60.0;
+    plan_firmware_run(run, lim);
+    CHECK(run[0].min_speed == Approx(rate / 80.0));
+    CHECK(run[0].duration == Approx(1.0 / rate));
+    double v = 0.0;
+    CHECK(run[0].distance_at(0.5 / rate, &v) == Approx(0.00625));
+    CHECK(v == Approx(rate / 80.0));
+    // Above the floor the trapezoid is untouched.
+    std::vector<FirmwareBlock> fast{firmware_block({0.0, 0.0, 0.0}, {2.0, 0.0, 0.0}, lim)};
+    fast[0].feed = 1.0;
+    plan_firmware_run(fast, lim);
+    CHECK(fast[0].duration == Approx(2.0 + 1.0 / lim.acceleration[0]).epsilon(1e-9));
+    // A firmware without the floor (0) runs it as programmed.
+    FirmwareLimits exact = lim;
+    exact.min_step_rate = 0.0;
+    std::vector<FirmwareBlock> slow{firmware_block({0.0, 0.0, 0.0}, {0.0125, 0.0, 0.0}, exact)};
+    slow[0].feed = 2.16 / 60.0;
+    plan_firmware_run(slow, exact);
+    CHECK(slow[0].duration == Approx(0.0125 / (2.16 / 60.0)).epsilon(1e-3));
+    // Dwells: 50 ms steps rounded up, ≈ 1 ms, and the 12 ms start latency once per run of dwells.
+    CHECK(firmware_dwell_s(m.gcode, 0.051) == Approx(0.101 + 0.012));
+    CHECK(firmware_dwell_s(m.gcode, 0.023, false) == Approx(0.051));
+}
