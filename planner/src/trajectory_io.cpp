@@ -18,21 +18,23 @@ void append_number(std::string& out, double v) {
 
 }  // namespace
 
+void append_csv_row(std::string& out, const Sample& s) {
+    append_number(out, s.t);
+    out += ',';
+    append_number(out, s.position.x);
+    out += ',';
+    append_number(out, s.position.y);
+    out += s.pen_down ? ",1," : ",0,";
+    append_number(out, s.velocity.x);
+    out += ',';
+    append_number(out, s.velocity.y);
+    out += '\n';
+}
+
 std::string trajectory_to_csv(const Trajectory& trajectory) {
-    std::string out = "t,x,y,pen,vx,vy\n";
+    std::string out(kTrajectoryCsvHeader);
     out.reserve(out.size() + trajectory.samples.size() * 64);
-    for (const Sample& s : trajectory.samples) {
-        append_number(out, s.t);
-        out += ',';
-        append_number(out, s.position.x);
-        out += ',';
-        append_number(out, s.position.y);
-        out += s.pen_down ? ",1," : ",0,";
-        append_number(out, s.velocity.x);
-        out += ',';
-        append_number(out, s.velocity.y);
-        out += '\n';
-    }
+    for (const Sample& s : trajectory.samples) append_csv_row(out, s);
     return out;
 }
 

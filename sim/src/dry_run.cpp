@@ -5,7 +5,6 @@
 #include <cmath>
 #include <deque>
 #include <optional>
-#include <unordered_map>
 
 #include "ductus/firmware_link/gcode_state.hpp"
 #include "ductus/motion/firmware_model.hpp"
@@ -52,28 +51,59 @@ void piece_state(const Piece& pc, double t, Vec2& p, double& v) {
     p = pc.p0 + u * std::min(s, L);
 }
 
-Trajectory sample_pieces(const std::vector<Piece>& pieces, double rate_hz) {
-    Trajectory out;
-    if (pieces.empty()) return out;
-    const double end = pieces.back().t1;
-    std::size_t k = 0;
-    std::uint32_t segment = 0;
-    bool prev_pen = false;
-    const auto n = static_cast<std::size_t>(std::floor(end * rate_hz + 1e-9));
-    for (std::size_t i = 0; i <= n; ++i) {
-        const double t = static_cast<double>(i) / rate_hz;
-        while (k + 1 < pieces.size() && pieces[k].t1 <= t) ++k;
-        const Piece& pc = pieces[k];
+// Samples every multiple of 1/rate_hz on the pieces' clock, from pieces given in time order
+// (each sample from the first piece that ends after it, or the last): the plan streams from the
+// program text to the samples without being held.
+template <class F>
+class PieceSampler {
+public:
+    PieceSampler(double rate_hz, F& emit) : rate_hz_(rate_hz), emit_(emit) {}
+    void add(const Piece& pc) {
+        for (;; ++i_) {
+            const double t = static_cast<double>(i_) / rate_hz_;
+            if (!(t < pc.t1)) break;
+            sample(pc, t);
+        }
+        last_ = pc;
+        any_ = true;
+    }
+    void finish() {
+        if (!any_) return;
+        const auto n = static_cast<std::size_t>(std::floor(last_.t1 * rate_hz_ + 1e-9));
+        for (; i_ <= n; ++i_) sample(last_, static_cast<double>(i_) / rate_hz_);
+    }
+
+private:
+    void sample(const Piece& pc, double t) {
         Vec2 p;
         double v = 0.0;
         piece_state(pc, t, p, v);
         const double L = dist(pc.p0, pc.p1);
         const Vec2 dir = L > 0.0 ? (pc.p1 - pc.p0) / L : Vec2{};
-        if (pc.pen && !prev_pen) ++segment;
-        prev_pen = pc.pen;
-        out.samples.push_back({t, p, pc.pen, dir * v, segment});
+        if (pc.pen && !prev_pen_) ++segment_;
+        prev_pen_ = pc.pen;
+        emit_(Sample{t, p, pc.pen, dir * v, segment_});
     }
-    return out;
+
+    double rate_hz_;
+    F& emit_;
+    std::size_t i_ = 0;
+    Piece last_;
+    bool any_ = false;
+    std::uint32_t segment_ = 0;
+    bool prev_pen_ = false;
+};
+
+// Calls f(line) for each line of `text` separated by any of `seps`, empty ones skipped.
+template <class F>
+void for_each_line(std::string_view text, std::string_view seps, F&& f) {
+    std::size_t start = 0;
+    while (start < text.size()) {
+        std::size_t end = text.find_first_of(seps, start);
+        if (end == std::string_view::npos) end = text.size();
+        if (end > start) f(text.substr(start, end - start));
+        start = end + 1;
+    }
 }
 
 // What one G-code line asks for, as far as the timing of a run goes.
@@ -116,7 +146,8 @@ GcodeLine read_gcode_line(std::string_view text) {
 
 // The firmware plans every run of moves between synchronising commands (dwells, pen/spindle
 // changes, program end) from rest to rest: recompute it with the same model the compiler uses.
-std::vector<Piece> gcode_pieces(std::string_view text, const motion::MachineProfile& m) {
+template <class Emit>
+void gcode_pieces(std::string_view text, const motion::MachineProfile& m, Emit&& emit) {
     const SimGrblOptions g = grbl_options_for(m);
     motion::FirmwareLimits lim;
     const Axes rate = g.settings.max_rate_mm_min();
@@ -125,7 +156,6 @@ std::vector<Piece> gcode_pieces(std::string_view text, const motion::MachineProf
     lim.junction_deviation = g.settings.junction_deviation();
     lim.lookahead_blocks = GrblPlanner::kCapacity;
     lim.steps_per_mm = g.settings.steps_per_mm();
-    std::vector<Piece> pieces;
     std::vector<Piece> run;
     std::vector<motion::FirmwareBlock> blocks;
     double t = 0.0;
@@ -135,7 +165,7 @@ std::vector<Piece> gcode_pieces(std::string_view text, const motion::MachineProf
             run[k].block = blocks[k];
             run[k].t0 = t;
             run[k].t1 = t += blocks[k].duration;
-            pieces.push_back(run[k]);
+            emit(run[k]);
         }
         run.clear();
         blocks.clear();
@@ -164,7 +194,7 @@ std::vector<Piece> gcode_pieces(std::string_view text, const motion::MachineProf
         if (l.motion_mode) motion = *l.motion_mode;
         if (l.dwell) {
             const double d = motion::firmware_dwell_s(m.gcode, l.dwell_s);  // as the firmware runs it
-            pieces.push_back({t, t + d, {x, y}, {x, y}, pen(), false, {}});
+            emit(Piece{t, t + d, {x, y}, {x, y}, pen(), false, {}});
             t += d;
             continue;
         }
@@ -186,12 +216,11 @@ std::vector<Piece> gcode_pieces(std::string_view text, const motion::MachineProf
         }
     }
     flush();
-    return pieces;
 }
 
-std::vector<Piece> ebb_pieces(std::string_view text, const motion::MachineProfile& m) {
+template <class Emit>
+void ebb_pieces(std::string_view text, const motion::MachineProfile& m, Emit&& emit) {
     const double spm = ebb_options_for(m).steps_per_mm;
-    std::vector<Piece> pieces;
     double t = 0.0;
     double m1 = 0.0, m2 = 0.0;
     bool pen = false;
@@ -216,12 +245,12 @@ std::vector<Piece> ebb_pieces(std::string_view text, const motion::MachineProfil
             const Vec2 a = xy();
             m1 += f[1];
             m2 += f.size() > 2 ? f[2] : 0.0;
-            pieces.push_back({t, t + d, a, xy(), pen, false, {}});
+            emit(Piece{t, t + d, a, xy(), pen, false, {}});
             t += d;
         } else if ((name == "SP" || name == "sp") && !f.empty()) {
             pen = f[0] == 0.0;
             const double d = f.size() > 1 ? f[1] / 1000.0 : 0.0;
-            pieces.push_back({t, t + d, xy(), xy(), pen, false, {}});
+            emit(Piece{t, t + d, xy(), xy(), pen, false, {}});
             t += d;
         } else if ((name == "LM" || name == "lm") && f.size() >= 6) {
             // Duration from the same tick integration the board does (constant-acceleration chord).
@@ -234,158 +263,119 @@ std::vector<Piece> ebb_pieces(std::string_view text, const motion::MachineProfil
             const Vec2 a = xy();
             m1 += f[1];
             m2 += f[4];
-            pieces.push_back({t, t + d, a, xy(), pen, false, {}});
+            emit(Piece{t, t + d, a, xy(), pen, false, {}});
             t += d;
         }
     }
-    return pieces;
 }
 
-// Speed of a trajectory at time t by linear interpolation (0 outside).
-class SpeedLookup {
-public:
-    explicit SpeedLookup(const Trajectory& tr) : tr_(tr) {
-        speed_.reserve(tr.samples.size());
-        for (const Sample& s : tr.samples) speed_.push_back(len(s.velocity));
-    }
-    double at(double t) {
-        const auto& s = tr_.samples;
-        if (s.empty() || t < s.front().t || t > s.back().t) return 0.0;
-        while (i_ + 1 < s.size() && s[i_ + 1].t < t) ++i_;
-        while (i_ > 0 && s[i_].t > t) --i_;
-        if (i_ + 1 >= s.size()) return speed_[i_];
-        const double a = speed_[i_], b = speed_[i_ + 1];
-        const double span = s[i_ + 1].t - s[i_].t;
-        const double w = span > 0.0 ? (t - s[i_].t) / span : 0.0;
-        return a + (b - a) * std::clamp(w, 0.0, 1.0);
-    }
-
-private:
-    const Trajectory& tr_;
-    std::vector<double> speed_;
-    std::size_t i_ = 0;
-};
-
-double point_segment_distance(Vec2 p, Vec2 a, Vec2 b) {
-    const Vec2 ab = b - a;
-    const double L2 = dot(ab, ab);
-    const double w = L2 > 0.0 ? std::clamp(dot(p - a, ab) / L2, 0.0, 1.0) : 0.0;
-    return dist(p, a + ab * w);
+// The program's planned timeline, sampled at rate_hz: emit(sample) for each, in order.
+template <class F>
+void sample_program(std::string_view text, ProgramKind kind, const motion::MachineProfile& m, double rate_hz, F&& emit) {
+    PieceSampler<F> sampler(rate_hz, emit);
+    auto add = [&](const Piece& pc) { sampler.add(pc); };
+    if (kind == ProgramKind::gcode) gcode_pieces(text, m, add);
+    else ebb_pieces(text, m, add);
+    sampler.finish();
 }
 
 }  // namespace
 
 Trajectory planned_from_program(std::string_view text, ProgramKind kind, const motion::MachineProfile& m, double rate_hz) {
-    const std::vector<Piece> pieces = kind == ProgramKind::gcode ? gcode_pieces(text, m) : ebb_pieces(text, m);
-    return sample_pieces(pieces, rate_hz);
-}
-
-Fidelity compare(const Trajectory& planned, const Trajectory& executed, double grid_hz) {
-    Fidelity f;
-    if (planned.empty() || executed.empty()) return f;
-    f.planned_duration_s = planned.end_time() - planned.start_time();
-    f.duration_s = executed.end_time() - executed.start_time();
-    f.duration_ratio = f.planned_duration_s > 0.0 ? f.duration_s / f.planned_duration_s : 0.0;
-    const double t0 = std::min(planned.start_time(), executed.start_time());
-    const double t1 = std::max(planned.end_time(), executed.end_time());
-    {
-        SpeedLookup vp(planned), ve(executed);
-        double num = 0.0, den = 0.0;
-        for (const double t : time_grid(t0, t1, grid_hz)) {
-            const double a = vp.at(t), b = ve.at(t);
-            num += (b - a) * (b - a);
-            den += a * a;
-        }
-        f.speed_error = den > 0.0 ? std::sqrt(num / den) : 0.0;
-    }
-    {
-        const double k = f.duration_ratio > 0.0 ? f.duration_ratio : 1.0;
-        SpeedLookup vp(planned), ve(executed);
-        double num = 0.0, den = 0.0;
-        for (const double t : time_grid(planned.start_time(), planned.end_time(), grid_hz)) {
-            const double a = vp.at(t);
-            const double b = k * ve.at(executed.start_time() + k * (t - planned.start_time()));
-            num += (b - a) * (b - a);
-            den += a * a;
-        }
-        f.shape_error = den > 0.0 ? std::sqrt(num / den) : 0.0;
-    }
-    // Path deviation: executed pen-down points against the planned pen-down polylines, through a
-    // uniform grid of segments (cell 1 mm; a point looks in its cell and the 8 around it, and
-    // falls back to every segment when nothing is that close).
-    struct Seg { Vec2 a, b; };
-    std::vector<Seg> segs;
-    const auto& ps = planned.samples;
-    for (std::size_t i = 1; i < ps.size(); ++i)
-        if (ps[i].pen_down && ps[i - 1].pen_down && ps[i].segment == ps[i - 1].segment)
-            segs.push_back({ps[i - 1].position, ps[i].position});
-    if (segs.empty()) return f;
-    constexpr double kCell = 1.0;
-    auto key = [](long long cx, long long cy) { return (cx << 32) ^ (cy & 0xffffffffLL); };
-    std::unordered_map<long long, std::vector<std::size_t>> grid;
-    for (std::size_t i = 0; i < segs.size(); ++i) {
-        const auto x0 = static_cast<long long>(std::floor(std::min(segs[i].a.x, segs[i].b.x) / kCell));
-        const auto x1 = static_cast<long long>(std::floor(std::max(segs[i].a.x, segs[i].b.x) / kCell));
-        const auto y0 = static_cast<long long>(std::floor(std::min(segs[i].a.y, segs[i].b.y) / kCell));
-        const auto y1 = static_cast<long long>(std::floor(std::max(segs[i].a.y, segs[i].b.y) / kCell));
-        for (long long cx = x0; cx <= x1; ++cx)
-            for (long long cy = y0; cy <= y1; ++cy) grid[key(cx, cy)].push_back(i);
-    }
-    double worst = 0.0, sum2 = 0.0;
-    std::size_t count = 0;
-    for (const Sample& s : executed.samples) {
-        if (!s.pen_down) continue;
-        const auto cx = static_cast<long long>(std::floor(s.position.x / kCell));
-        const auto cy = static_cast<long long>(std::floor(s.position.y / kCell));
-        double best = 1e300;
-        for (long long dx = -1; dx <= 1; ++dx)
-            for (long long dy = -1; dy <= 1; ++dy) {
-                const auto it = grid.find(key(cx + dx, cy + dy));
-                if (it == grid.end()) continue;
-                for (std::size_t i : it->second) best = std::min(best, point_segment_distance(s.position, segs[i].a, segs[i].b));
-            }
-        if (best > kCell)
-            for (const Seg& sg : segs) best = std::min(best, point_segment_distance(s.position, sg.a, sg.b));
-        worst = std::max(worst, best);
-        sum2 += best * best;
-        ++count;
-    }
-    f.path_deviation_mm = worst;
-    f.path_deviation_rms_mm = count > 0 ? std::sqrt(sum2 / static_cast<double>(count)) : 0.0;
-    return f;
+    Trajectory out;
+    sample_program(text, kind, m, rate_hz, [&](const Sample& s) { out.samples.push_back(s); });
+    return out;
 }
 
 namespace {
 
-Trajectory executed_from_log(const MotionLog& log, double t0, double t_end) {
-    Trajectory tr;
-    std::uint32_t segment = 0;
-    bool prev_pen = false;
-    const auto& s = log.samples;
-    for (std::size_t i = 0; i < s.size(); ++i) {
-        if (s[i].t < t0 - 1e-9 || s[i].t > t_end + 1e-9) continue;
-        Vec2 dir{};
-        const std::size_t a = i > 0 ? i - 1 : i, b = i + 1 < s.size() ? i + 1 : i;
-        const Vec2 d{s[b].x - s[a].x, s[b].y - s[a].y};
-        if (len(d) > 0.0) dir = d / len(d);
-        if (s[i].pen && !prev_pen) ++segment;
-        prev_pen = s[i].pen;
-        tr.samples.push_back({s[i].t - t0, {s[i].x, s[i].y}, s[i].pen, dir * s[i].speed, segment});
-    }
-    return tr;
-}
+// The simulator's log as executed samples on the program clock, as it streams: samples before
+// the program's start t0 (known once the device has read the first line) are held until then, and
+// each sample's direction needs the next one, so it is passed on when that arrives. (Every sample
+// is taken before the run's end, so none is cut there.)
+class ExecutedStream {
+public:
+    explicit ExecutedStream(FidelityMeter& meter) : meter_(meter) {}
 
-std::vector<std::string> split_lines(std::string_view text, const char* seps) {
-    std::vector<std::string> out;
-    std::size_t start = 0;
-    while (start < text.size()) {
-        std::size_t end = text.find_first_of(seps, start);
-        if (end == std::string_view::npos) end = text.size();
-        std::string l(text.substr(start, end - start));
-        if (!l.empty()) out.push_back(std::move(l));
-        start = end + 1;
+    void add(const LogSample& s) {
+        ++count_;
+        last_t_ = s.t;
+        if (!t0_) {
+            early_.push_back(s);
+            return;
+        }
+        step(s);
     }
-    return out;
+    /// The program's start; the samples held so far go through.
+    void start(double t0) {
+        if (t0_) return;
+        t0_ = t0;
+        for (const LogSample& s : early_) step(s);
+        early_.clear();
+        early_.shrink_to_fit();
+    }
+    void finish() {
+        start(0.0);
+        if (cur_) emit(*cur_, *cur_);
+        cur_.reset();
+    }
+    [[nodiscard]] std::size_t count() const { return count_; }
+    [[nodiscard]] double last_t() const { return last_t_; }
+
+private:
+    void step(const LogSample& next) {
+        if (cur_) emit(*cur_, next);
+        prev_ = cur_;
+        cur_ = next;
+    }
+    void emit(const LogSample& s, const LogSample& next) {
+        if (s.t < *t0_ - 1e-9) return;
+        const LogSample& before = prev_ ? *prev_ : s;
+        Vec2 dir{};
+        const Vec2 d{next.x - before.x, next.y - before.y};
+        if (len(d) > 0.0) dir = d / len(d);
+        if (s.pen && !prev_pen_) ++segment_;
+        prev_pen_ = s.pen;
+        meter_.add({s.t - *t0_, {s.x, s.y}, s.pen, dir * s.speed, segment_});
+    }
+
+    FidelityMeter& meter_;
+    std::optional<double> t0_;
+    std::vector<LogSample> early_;
+    std::optional<LogSample> prev_, cur_;
+    std::uint32_t segment_ = 0;
+    bool prev_pen_ = false;
+    std::size_t count_ = 0;
+    double last_t_ = 0.0;
+};
+
+// The non-empty lines of a text one after another, without a list of them.
+class LineCursor {
+public:
+    LineCursor(std::string_view text, std::string_view seps) : text_(text), seps_(seps) { skip(); }
+    [[nodiscard]] bool done() const { return pos_ >= text_.size(); }
+    /// The current line (call only when !done()).
+    [[nodiscard]] std::string_view line() const {
+        const std::size_t end = text_.find_first_of(seps_, pos_);
+        return text_.substr(pos_, end == std::string_view::npos ? std::string_view::npos : end - pos_);
+    }
+    void next() {
+        pos_ += line().size();
+        skip();
+    }
+
+private:
+    void skip() {
+        while (pos_ < text_.size() && seps_.find(text_[pos_]) != std::string_view::npos) ++pos_;
+    }
+    std::string_view text_, seps_;
+    std::size_t pos_ = 0;
+};
+
+std::size_t count_lines(std::string_view text, std::string_view seps) {
+    std::size_t n = 0;
+    for_each_line(text, seps, [&](std::string_view) { ++n; });
+    return n;
 }
 
 }  // namespace
@@ -398,34 +388,71 @@ DryRunResult dry_run(std::string_view program_text, ProgramKind kind, const moti
     // the host waits there (here: goes on at once).
     std::string ebb_text;
     if (kind != ProgramKind::gcode) {
-        for (const std::string& l : split_lines(program_text, "\r\n")) {
+        for_each_line(program_text, "\r\n", [&](std::string_view l) {
             if (l.front() == ';') {
                 if (l.starts_with("; pause")) ++r.pauses;
-                continue;
+                return;
             }
-            ebb_text += l + "\n";
-        }
+            ebb_text += l;
+            ebb_text += '\n';
+        });
     }
     const std::string_view text = kind == ProgramKind::gcode ? program_text : std::string_view(ebb_text);
-    if (planned.empty()) planned = planned_from_program(text, kind, m, options.grid_hz);
-    double t0 = 0.0, t_end = 0.0;
+    // The plan, reduced as it is sampled (recomputed from the program unless given).
+    MotionTrace plan;
+    auto take_planned = [&](const Sample& s) {
+        plan.add(s);
+        if (options.on_planned_sample) options.on_planned_sample(s);
+    };
+    if (planned.empty()) sample_program(text, kind, m, options.grid_hz, take_planned);
+    for (const Sample& s : planned.samples) take_planned(s);
+    planned = {};
+    FidelityMeter meter(std::move(plan), options.grid_hz, options.keep_executed_paths);
+    // The simulator's log goes through the meter as it is taken; none of it is held.
+    ExecutedStream executed(meter);
+    const MotionLog::Sink sink = [&](const LogSample& s) {
+        executed.add(s);
+        if (options.on_log_sample) options.on_log_sample(s);
+    };
+    double t0 = 0.0;
     const auto sim0 = std::chrono::steady_clock::now();
     if (kind == ProgramKind::gcode) {
         SimGrblOptions go = grbl_options_for(m);
         go.log_rate_hz = options.grid_hz;
+        go.log_sink = sink;
         SimGrbl grbl(go);
         Loopback link(grbl, {options.baud});
         while (link.read_line(1.0).find("Grbl") == std::string::npos && link.now() < 5.0) {}
-        const std::vector<std::string> lines = split_lines(text, "\n");
+        const std::size_t total = count_lines(text, "\n");
+        LineCursor next(text, "\n");
         std::deque<std::size_t> in_flight;
-        std::size_t used = 0, next = 0, answered = 0;
+        std::size_t used = 0, answered = 0;
+        // The device's records of the lines it read and of its planner's occupancy grow with the
+        // program: they are taken in and cleared every so many lines.
+        bool started = false;
+        double chunk_from = 0.0, full_s = 0.0;
+        auto take_records = [&](double until) {
+            if (!started && !grbl.lines().empty()) {
+                started = true;
+                t0 = grbl.lines().front().t_received;
+                executed.start(t0);  // the program's clock starts
+            }
+            if (!started) return;
+            const double from = std::max(chunk_from, t0);
+            if (until > from) full_s += occupancy_fraction_at_least(grbl.planner_occupancy(), 12, from, until) * (until - from);
+            r.lines += grbl.lines().size();
+            grbl.clear_log();  // records the current occupancy again, at `until`
+            chunk_from = until;
+        };
         const double deadline = link.now() + options.timeout_s;
-        while (answered < lines.size() && link.now() < deadline) {
-            while (next < lines.size() && used + lines[next].size() + 1 <= 127) {
-                link.write(lines[next] + "\n");
-                in_flight.push_back(lines[next].size() + 1);
-                used += lines[next].size() + 1;
-                ++next;
+        while (answered < total && link.now() < deadline) {
+            while (!next.done() && used + next.line().size() + 1 <= 127) {
+                std::string line(next.line());
+                line += '\n';
+                link.write(line);
+                in_flight.push_back(line.size());
+                used += line.size();
+                next.next();
             }
             // Short reads, so that a hold at an M0 is seen at once and gone on from, as a user at
             // the machine would (the pause takes no time on the program clock).
@@ -438,9 +465,10 @@ DryRunResult dry_run(std::string_view program_text, ProgramKind kind, const moti
                 }
             }
             if (reply.empty()) throw WorkError("dry run: the simulated GRBL stopped answering at line " + std::to_string(answered + 1));
+            if (!started || grbl.lines().size() >= 4096) take_records(grbl.now());
             if (reply == "ok" || reply.rfind("error:", 0) == 0) {
                 if (reply != "ok") ++r.errors;
-                if (options.progress && answered % 1024 == 0) options.progress(static_cast<double>(answered) / static_cast<double>(lines.size()));
+                if (options.progress && answered % 1024 == 0) options.progress(static_cast<double>(answered) / static_cast<double>(total));
                 used -= in_flight.front();
                 in_flight.pop_front();
                 ++answered;
@@ -450,49 +478,56 @@ DryRunResult dry_run(std::string_view program_text, ProgramKind kind, const moti
             }
         }
         while (grbl.busy() && link.now() < deadline) link.advance(1.0 / options.grid_hz);
-        t_end = link.now();
-        if (!grbl.lines().empty()) t0 = grbl.lines().front().t_received;
-        r.lines = grbl.lines().size();
+        const double t_end = link.now();
+        take_records(t_end);
         r.bytes_lost = grbl.bytes_lost();
-        r.planner_full_fraction = occupancy_fraction_at_least(grbl.planner_occupancy(), 12, t0, t_end);
-        r.log = grbl.log();
+        r.planner_full_fraction = started && t_end > t0 ? full_s / (t_end - t0) : 0.0;
+        executed.start(t0);
     } else {
         SimEbbOptions eo = ebb_options_for(m);
         eo.log_rate_hz = options.grid_hz;
+        eo.log_sink = sink;
         SimEbb ebb(eo);
         Loopback link(ebb, {options.baud});
-        const std::vector<std::string> lines = split_lines(text, "\r\n");
-        std::size_t next = 0, answered = 0, pending = 0;
+        const std::size_t total = count_lines(text, "\r\n");
+        LineCursor next(text, "\r\n");
+        std::size_t answered = 0, pending = 0;
         const double deadline = options.timeout_s;
         bool first = true;
-        while (answered < lines.size() && link.now() < deadline) {
-            while (next < lines.size() && pending < 2) {
+        while (answered < total && link.now() < deadline) {
+            while (!next.done() && pending < 2) {
+                std::string line(next.line());
+                line += '\r';
                 if (first) {
-                    t0 = link.now() + (options.baud > 0 ? 10.0 * static_cast<double>(lines[next].size() + 1) / options.baud : 0.0);
+                    t0 = link.now() + (options.baud > 0 ? 10.0 * static_cast<double>(line.size()) / options.baud : 0.0);
                     first = false;
+                    executed.start(t0);
                 }
-                link.write(lines[next] + "\r");
+                link.write(line);
                 ++pending;
-                ++next;
+                next.next();
             }
             const std::string reply = link.read_line(60.0);
             if (reply.empty()) throw WorkError("dry run: the simulated EBB stopped answering at command " + std::to_string(answered + 1));
             if (reply == "OK" || reply.rfind("!", 0) == 0) {
                 if (reply != "OK") ++r.errors;
-                if (options.progress && answered % 1024 == 0) options.progress(static_cast<double>(answered) / static_cast<double>(lines.size()));
+                if (options.progress && answered % 1024 == 0) options.progress(static_cast<double>(answered) / static_cast<double>(total));
                 --pending;
                 ++answered;
             }
         }
         while (ebb.busy() && link.now() < deadline) link.advance(1.0 / options.grid_hz);
-        t_end = link.now();
         r.lines = static_cast<std::size_t>(ebb.commands_executed());
-        r.log = ebb.log();
+        executed.start(t0);
     }
     r.sim_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - sim0).count();
-    r.executed = executed_from_log(r.log, t0, t_end);
-    r.planned = std::move(planned);
-    r.fidelity = compare(r.planned, r.executed, options.grid_hz);
+    executed.finish();
+    r.log_samples = executed.count();
+    r.virtual_s = executed.last_t();
+    r.start_s = t0;
+    r.fidelity = meter.finish();
+    r.planned = meter.take_planned();
+    r.executed = meter.take_executed();
     r.real_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - wall0).count();
     return r;
 }

@@ -5,14 +5,16 @@
 
 namespace ductus::sim {
 
-std::string MotionLog::to_csv() const {
-    std::string out = "t,x,y,z,pen,speed\n";
-    out.reserve(out.size() + samples.size() * 48);
+void MotionLog::append_csv(std::string& out, const LogSample& s) {
     char buf[160];
-    for (const LogSample& s : samples) {
-        std::snprintf(buf, sizeof buf, "%.4f,%.4f,%.4f,%.4f,%d,%.4f\n", s.t, s.x, s.y, s.z, s.pen ? 1 : 0, s.speed);
-        out += buf;
-    }
+    std::snprintf(buf, sizeof buf, "%.4f,%.4f,%.4f,%.4f,%d,%.4f\n", s.t, s.x, s.y, s.z, s.pen ? 1 : 0, s.speed);
+    out += buf;
+}
+
+std::string MotionLog::to_csv() const {
+    std::string out = kCsvHeader;
+    out.reserve(out.size() + samples.size() * 48);
+    for (const LogSample& s : samples) append_csv(out, s);
     return out;
 }
 

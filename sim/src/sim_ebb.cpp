@@ -63,6 +63,7 @@ double lm_axis_ticks(double rate, double accel, double steps, double& reached) {
 
 SimEbb::SimEbb(SimEbbOptions options) : options_(std::move(options)) {
     log_.rate_hz = options_.log_rate_hz;
+    log_.sink = options_.log_sink;
     record_occupancy();
 }
 
@@ -109,7 +110,7 @@ void SimEbb::error(const std::string& message) {
 }
 
 void SimEbb::record_occupancy() {
-    if (!options_.log) return;
+    if (!options_.log || !log_.holds()) return;
     const int n = static_cast<int>(fifo_.size()) + (executing_ ? 1 : 0);
     if (!occupancy_.empty() && occupancy_.back().blocks == n) return;
     occupancy_.push_back({now_, n});
@@ -166,8 +167,8 @@ void SimEbb::record_sample() {
         }
         speed = std::hypot((v[0] + v[1]) / 2.0, (v[0] - v[1]) / 2.0) / options_.steps_per_mm;
     }
-    log_.samples.push_back({now_, mm[0], mm[1], 0.0, !pen_up_, speed});
-    step_log_.push_back({now_, p[0], p[1], !pen_up_});
+    log_.add({now_, mm[0], mm[1], 0.0, !pen_up_, speed});
+    if (log_.holds()) step_log_.push_back({now_, p[0], p[1], !pen_up_});
 }
 
 double SimEbb::lm_duration(const Move& m) {

@@ -38,6 +38,7 @@ std::string format_axes(const Axes& a) {
 SimGrbl::SimGrbl(SimGrblOptions options)
     : options_(std::move(options)), settings_(options_.settings), gc_(std::make_unique<detail::GcodeState>()) {
     log_.rate_hz = options_.log_rate_hz;
+    log_.sink = options_.log_sink;
     executor_.set_position(options_.start_position);
     boot(settings_.homing());
 }
@@ -167,7 +168,7 @@ void SimGrbl::record_occupancy() {
 
 void SimGrbl::record_sample() {
     const Axes p = machine_position();
-    log_.samples.push_back({now_, p[0], p[1], p[2], pen_down(), executor_.speed()});
+    log_.add({now_, p[0], p[1], p[2], pen_down(), executor_.speed()});
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -86,7 +86,7 @@ void run_sim_bench(const std::vector<std::string>&) {
             real += r.real_s;
             simulated += r.sim_s;
         }
-        const double virtual_s = r.log.samples.empty() ? 0.0 : r.log.samples.back().t;
+        const double virtual_s = r.virtual_s;
         virtual_total += virtual_s * rounds;
         real_total += simulated;
         const auto& f = r.fidelity;

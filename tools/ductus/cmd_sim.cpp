@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <iostream>
 #include <memory>
+#include <optional>
 
 #include <nlohmann/json.hpp>
 
@@ -120,7 +121,7 @@ struct RunOptions {
 
 nlohmann::json report_json(const sim::DryRunResult& r, const std::string& machine) {
     const auto& f = r.fidelity;
-    const double virtual_s = r.log.samples.empty() ? 0.0 : r.log.samples.back().t;
+    const double virtual_s = r.virtual_s;
     return {{"machine", machine},
             {"duration_s", f.duration_s},
             {"planned_duration_s", f.planned_duration_s},
@@ -139,6 +140,17 @@ nlohmann::json report_json(const sim::DryRunResult& r, const std::string& machin
             {"real_s", r.real_s},
             {"sim_s", r.sim_s},
             {"speedup", r.sim_s > 0.0 ? virtual_s / r.sim_s : 0.0}};
+}
+
+// Speed against time for the preview, from a reduced trace (0 while the pen is up, as speed_series).
+SpeedSeries trace_speed_series(const sim::MotionTrace& trace, std::string label, std::string color) {
+    SpeedSeries series{std::move(label), std::move(color), {}, {}};
+    const auto& vertices = trace.speed().vertices();
+    for (std::size_t i = 0; i < vertices.size(); ++i) {
+        series.t.push_back(vertices[i].t);
+        series.speed.push_back(trace.speed().pen(i) ? vertices[i].v : 0.0);
+    }
+    return series;
 }
 
 void run_run(const RunOptions& o) {
@@ -160,14 +172,37 @@ void run_run(const RunOptions& o) {
     if (!o.planned.empty()) planned = trajectory_from_csv(read_input(o.planned), o.planned);
     sim::DryRunOptions dro;
     dro.baud = o.baud;
+    dro.keep_executed_paths = !o.svg.empty();
     ProgressBar bar("sim run", !o.no_progress);
     dro.progress = [&](double f) { bar.update(f, "streaming"); };
-    const sim::DryRunResult r =
-        sim::dry_run(text, format == "ebb" ? sim::ProgramKind::ebb : sim::ProgramKind::gcode, m, dro, planned);
+    // The logs asked for are written as the samples come (hours at 1 kHz are not held), and
+    // replace their files only once the run has succeeded.
+    std::optional<StreamingOutput> log_out, plan_out;
+    std::string row;
+    if (!o.log.empty()) {
+        log_out.emplace(o.log);
+        log_out->write(sim::MotionLog::kCsvHeader);
+        dro.on_log_sample = [&](const sim::LogSample& s) {
+            row.clear();
+            sim::MotionLog::append_csv(row, s);
+            log_out->write(row);
+        };
+    }
+    if (!o.plan_log.empty()) {
+        plan_out.emplace(o.plan_log);
+        plan_out->write(kTrajectoryCsvHeader);
+        dro.on_planned_sample = [&](const Sample& s) {
+            row.clear();
+            append_csv_row(row, s);
+            plan_out->write(row);
+        };
+    }
+    const sim::DryRunResult r = sim::dry_run(text, format == "ebb" ? sim::ProgramKind::ebb : sim::ProgramKind::gcode, m,
+                                             dro, std::move(planned));
     bar.finish();
     const nlohmann::json rep = report_json(r, m.name);
-    if (!o.log.empty()) write_output(o.log, r.log.to_csv());
-    if (!o.plan_log.empty()) write_output(o.plan_log, trajectory_to_csv(r.planned));
+    if (plan_out) plan_out->commit();
+    if (log_out) log_out->commit();
     if (!o.report.empty()) write_output(o.report, rep.dump(2) + "\n");
     if (!o.svg.empty()) {
         Preview p;
@@ -175,10 +210,10 @@ void run_run(const RunOptions& o) {
         p.frame = Box{m.work_area.min, m.work_area.max};
         p.y_down = m.page.y_down;
         p.speed_unit = "mm/s";
-        p.paths.push_back({"planned", "#999999", pen_down_polylines(r.planned), 2.5, false, 0.6});
-        p.paths.push_back({"executed", "#d62728", pen_down_polylines(r.executed), 0.8, false, 1.0});
-        p.speed_plots.push_back(speed_series(r.planned, "planned speed", "#7f7f7f"));
-        p.speed_plots.push_back(speed_series(r.executed, "executed speed", "#d62728"));
+        p.paths.push_back({"planned", "#999999", r.planned.paths().polylines(), 2.5, false, 0.6});
+        p.paths.push_back({"executed", "#d62728", r.executed.paths().polylines(), 0.8, false, 1.0});
+        p.speed_plots.push_back(trace_speed_series(r.planned, "planned speed", "#7f7f7f"));
+        p.speed_plots.push_back(trace_speed_series(r.executed, "executed speed", "#d62728"));
         char line[256];
         std::snprintf(line, sizeof line, "executed %.3f s, planned %.3f s (ratio %.4f); speed error %.2f %%, shape error %.2f %%",
                       r.fidelity.duration_s, r.fidelity.planned_duration_s, r.fidelity.duration_ratio,

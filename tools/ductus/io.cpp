@@ -37,15 +37,13 @@ std::string read_input(const std::string& path) {
     return data;
 }
 
-void write_output(const std::string& path, std::string_view content) {
-    if (path == "-") {
-        std::cout.write(content.data(), static_cast<std::streamsize>(content.size()));
-        std::cout.flush();
-        return;
-    }
+namespace {
+
+// The temporary file beside `path` that an output is written to before the rename. Checked first
+// so the user reads what is wrong with the path (a rename onto a folder reports an errno that
+// names nothing), and a mistyped folder is not created.
+std::filesystem::path temporary_for(const std::string& path) {
     const std::filesystem::path target(path);
-    // Checked first so the user reads what is wrong with the path (a rename onto a folder reports
-    // an errno that names nothing), and a mistyped folder is not created.
     std::error_code ec;
     if (std::filesystem::is_directory(target, ec)) throw InputError(path + ": is a directory, expected a file name");
     const std::filesystem::path parent = target.parent_path();
@@ -54,7 +52,28 @@ void write_output(const std::string& path, std::string_view content) {
                          (std::filesystem::exists(parent, ec) ? "is not a folder" : "does not exist"));
     }
     std::random_device rd;
-    const std::filesystem::path tmp = target.string() + ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(rd());
+    return target.string() + ".tmp-" + std::to_string(::getpid()) + "-" + std::to_string(rd());
+}
+
+void replace_with(const std::filesystem::path& tmp, const std::string& path) {
+    std::error_code ec;
+    std::filesystem::rename(tmp, path, ec);
+    if (ec) {
+        std::filesystem::remove(tmp, ec);
+        throw WorkError(path + ": cannot replace: " + ec.message());
+    }
+}
+
+}  // namespace
+
+void write_output(const std::string& path, std::string_view content) {
+    if (path == "-") {
+        std::cout.write(content.data(), static_cast<std::streamsize>(content.size()));
+        std::cout.flush();
+        return;
+    }
+    std::error_code ec;
+    const std::filesystem::path tmp = temporary_for(path);
     {
         std::ofstream out(tmp, std::ios::binary | std::ios::trunc);
         if (!out) throw WorkError(path + ": cannot open for writing");
@@ -65,11 +84,42 @@ void write_output(const std::string& path, std::string_view content) {
             throw WorkError(path + ": write failed");
         }
     }
-    std::filesystem::rename(tmp, target, ec);
-    if (ec) {
-        std::filesystem::remove(tmp, ec);
-        throw WorkError(path + ": cannot replace: " + ec.message());
+    replace_with(tmp, path);
+}
+
+StreamingOutput::StreamingOutput(const std::string& path) : path_(path) {
+    if (path == "-") return;
+    tmp_ = temporary_for(path);
+    file_ = std::make_unique<std::ofstream>(tmp_, std::ios::binary | std::ios::trunc);
+    if (!*file_) throw WorkError(path + ": cannot open for writing");
+}
+
+StreamingOutput::~StreamingOutput() {
+    if (!file_ || committed_) return;
+    file_->close();
+    std::error_code ec;
+    std::filesystem::remove(tmp_, ec);
+}
+
+void StreamingOutput::write(std::string_view text) {
+    if (!file_) {
+        std::cout.write(text.data(), static_cast<std::streamsize>(text.size()));
+        return;
     }
+    file_->write(text.data(), static_cast<std::streamsize>(text.size()));
+}
+
+void StreamingOutput::commit() {
+    if (!file_) {
+        std::cout.flush();
+        return;
+    }
+    file_->flush();
+    const bool ok = static_cast<bool>(*file_);
+    file_->close();
+    if (!ok) throw WorkError(path_ + ": write failed");  // the destructor removes the temporary
+    replace_with(tmp_, path_);
+    committed_ = true;
 }
 
 std::string extension_of(const std::string& path) {

@@ -2,6 +2,8 @@
 // File helpers for the CLI: `-` is stdin/stdout; outputs are written atomically (temporary file,
 // then rename), so a failed command never leaves a partial or corrupted file behind.
 #include <filesystem>
+#include <fstream>
+#include <memory>
 #include <string>
 #include <string_view>
 
@@ -13,6 +15,25 @@ std::string read_input(const std::string& path);
 /// Writes `content` to `path` atomically, or to stdout for "-". InputError when `path` is a folder
 /// or its folder does not exist (folders are not created: a typo would silently make one).
 void write_output(const std::string& path, std::string_view content);
+
+/// An output written piece by piece (e.g. a long log, without holding it), as atomically as
+/// write_output: into a temporary file renamed onto `path` by commit(), removed instead when the
+/// object goes away uncommitted (a failed command leaves no file). "-" writes to stdout.
+class StreamingOutput {
+public:
+    explicit StreamingOutput(const std::string& path);
+    ~StreamingOutput();
+    StreamingOutput(const StreamingOutput&) = delete;
+    StreamingOutput& operator=(const StreamingOutput&) = delete;
+    void write(std::string_view text);
+    void commit();
+
+private:
+    std::string path_;
+    std::filesystem::path tmp_;
+    std::unique_ptr<std::ofstream> file_;  ///< null for stdout
+    bool committed_ = false;
+};
 
 /// Lower-case extension without the dot ("" when none).
 std::string extension_of(const std::string& path);

@@ -3,6 +3,7 @@
 // executed motion follows the plan (DESIGN §6): duration ratio, speed-profile error e_v, shape error
 // (e_v after removing the uniform time scale) and path deviation.
 #include <cstddef>
+#include <cstdint>
 #include <functional>
 #include <string>
 #include <string_view>
@@ -10,6 +11,7 @@
 
 #include "ductus/motion/machine.hpp"
 #include "ductus/planner/trajectory.hpp"
+#include "ductus/sim/fidelity.hpp"
 #include "ductus/sim/motion_log.hpp"
 
 namespace ductus::sim {
@@ -21,16 +23,12 @@ struct DryRunOptions {
     double timeout_s = 36000.0;  ///< virtual-time bound
     double grid_hz = 1000.0;     ///< comparison grid and log rate
     std::function<void(double fraction)> progress;  ///< share of the program streamed (optional)
-};
-
-struct Fidelity {
-    double duration_s = 0.0;          ///< executed, from the first command received to the last motion or dwell
-    double planned_duration_s = 0.0;
-    double duration_ratio = 0.0;      ///< executed / planned
-    double speed_error = 0.0;         ///< ‖v_exec − v_plan‖₂ / ‖v_plan‖₂ on a common grid
-    double shape_error = 0.0;         ///< the same with v_exec time-scaled by the duration ratio
-    double path_deviation_mm = 0.0;   ///< largest distance of an executed pen-down point from the planned pen-down path
-    double path_deviation_rms_mm = 0.0;
+    /// Each raw simulator log sample (device clock) as it is taken, e.g. to write the log out:
+    /// the dry run itself holds none of them.
+    MotionLog::Sink on_log_sample;
+    /// Each sample of the plan compared against (program clock), in order.
+    std::function<void(const Sample&)> on_planned_sample;
+    bool keep_executed_paths = false;  ///< also reduce the executed pen-down paths (DryRunResult::executed), for a preview
 };
 
 struct DryRunResult {
@@ -43,9 +41,11 @@ struct DryRunResult {
     double planner_full_fraction = 0.0;  ///< GRBL: share of the executed time with ≥ 12 of 15 blocks queued
     double real_s = 0.0;              ///< wall-clock time of the whole dry run (plan, simulation, comparison)
     double sim_s = 0.0;               ///< wall-clock time of the streaming and simulation alone
-    Trajectory planned;               ///< the plan, on the program clock (machine mm)
-    Trajectory executed;              ///< what the simulator did, same clock
-    MotionLog log;                    ///< raw simulator log (device clock)
+    double start_s = 0.0;             ///< device clock at the program's start (its first line read): program clock 0
+    double virtual_s = 0.0;           ///< device clock at the last log sample
+    std::size_t log_samples = 0;      ///< simulator log samples taken (none held)
+    MotionTrace planned;              ///< the plan, reduced (program clock, machine mm)
+    MotionTrace executed;             ///< what the simulator did, reduced, same clock (paths if asked)
 };
 
 /// The planned timeline of a program, recomputed from its text: G1 at its F, G0 on a trapezoid
@@ -53,9 +53,6 @@ struct DryRunResult {
 /// Sampled at `rate_hz` on the program clock.
 Trajectory planned_from_program(std::string_view text, ProgramKind kind, const motion::MachineProfile& m,
                                 double rate_hz);
-
-/// Fidelity of `executed` against `planned` (both on the program clock, machine mm).
-Fidelity compare(const Trajectory& planned, const Trajectory& executed, double grid_hz);
 
 /// Streams the program into the machine's simulator (character counting for G-code, a window
 /// of two un-acknowledged commands for EBB) and compares with `planned` (recomputed from the

@@ -1,5 +1,6 @@
 #pragma once
 // What a simulated machine did, sampled on a fixed virtual-time grid (1 kHz by default).
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -21,10 +22,23 @@ struct OccupancySample {
 };
 
 struct MotionLog {
+    using Sink = std::function<void(const LogSample&)>;
     double rate_hz = 1000.0;
-    std::vector<LogSample> samples;
+    std::vector<LogSample> samples;  ///< every sample, unless a sink takes them
+    /// When set, each sample goes here as it is taken and `samples` stays empty: hours at 1 kHz
+    /// are hundreds of MB held whole (the dry run reduces them as they come).
+    Sink sink;
+
+    void add(const LogSample& s) {
+        if (sink) sink(s);
+        else samples.push_back(s);
+    }
+    [[nodiscard]] bool holds() const { return !sink; }
     /// CSV with header t,x,y,z,pen,speed.
     [[nodiscard]] std::string to_csv() const;
+    static constexpr const char* kCsvHeader = "t,x,y,z,pen,speed\n";
+    /// One CSV row of `s`, appended to `out`.
+    static void append_csv(std::string& out, const LogSample& s);
 };
 
 /// Fraction of the time in [t0, t1] during which occupancy was ≥ `threshold` blocks.

@@ -22,6 +22,9 @@ struct SimEbbOptions {
     double steps_per_mm = 80.0;     ///< motor steps per mm of m1 = x + y and m2 = x − y
     bool log = true;
     double log_rate_hz = 1000.0;
+    /// When set, motion log samples go here, and nothing that grows with the run is held (no
+    /// samples, step log or FIFO occupancy).
+    MotionLog::Sink log_sink;
     std::string version = "EBBv13_and_above EB Firmware Version 2.8.1";
 };
 

@@ -46,6 +46,7 @@ struct SimGrblOptions {
     double pen_z_threshold = 0.0;
     bool log = true;               ///< keep the 1 kHz motion log and the per-line records
     double log_rate_hz = 1000.0;
+    MotionLog::Sink log_sink;      ///< when set, motion log samples go here instead of being held
     double reset_delay_s = 0.5;    ///< welcome line this long after a reset while moving
     double line_time_s = 0.0;      ///< parsing/planning time per line (an AVR needs ~1-2 ms)
     /// G4 runs in steps of this, rounded up (GRBL's DWELL_TIME_STEP, 50 ms), plus the overhead
