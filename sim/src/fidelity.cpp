@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <utility>
 
 namespace ductus::sim {
 namespace {
@@ -316,9 +317,52 @@ Fidelity FidelityMeter::finish() {
         });
         f.shape_error = den > 0.0 ? std::sqrt(num / den) : 0.0;
     }
+    fit_clock(f);
     f.path_deviation_mm = worst_;
     f.path_deviation_rms_mm = count_ > 0 ? std::sqrt(sum2_ / static_cast<double>(count_)) : 0.0;
     return f;
+}
+
+double FidelityMeter::clock_error(double offset, double scale, double grid_hz) const {
+    const MotionTrace& p = planned_;
+    const MotionTrace& e = executed_;
+    SpeedTrace::Cursor vp(p.speed()), ve(e.speed());
+    double num = 0.0, den = 0.0;
+    for_grid(p.start_time(), p.end_time(), grid_hz, [&](double t) {
+        const double a = vp.at(t);
+        const double b = scale * ve.at(e.start_time() + offset + scale * (t - p.start_time()));
+        num += (b - a) * (b - a);
+        den += a * a;
+    });
+    return den > 0.0 ? std::sqrt(num / den) : 0.0;
+}
+
+void FidelityMeter::fit_clock(Fidelity& f) const {
+    // Pattern search from the start-aligned, duration-scaled clock, on a coarse grid first (each
+    // evaluation is a pass over the whole profile), then the result on the full grid.
+    const double coarse = std::min(grid_hz_, 200.0);
+    double offset = 0.0, scale = f.duration_ratio > 0.0 ? f.duration_ratio : 1.0;
+    double best = clock_error(offset, scale, coarse);
+    const double span = std::max(planned_.end_time() - planned_.start_time(), 1e-3);
+    for (const double step : {0.05, 0.01, 0.002, 0.0005}) {
+        const double step_scale = step / span;  // moves the clock's end as far as the offset step
+        for (bool moved = true; moved;) {
+            moved = false;
+            for (const auto& [da, db] : {std::pair{step, 0.0}, {-step, 0.0}, {0.0, step_scale}, {0.0, -step_scale}}) {
+                if (scale + db <= 0.0) continue;
+                const double err = clock_error(offset + da, scale + db, coarse);
+                if (err < best - 1e-12) {
+                    best = err;
+                    offset += da;
+                    scale += db;
+                    moved = true;
+                }
+            }
+        }
+    }
+    f.clock_offset_s = offset;
+    f.clock_scale = scale;
+    f.shape_error_fitted = clock_error(offset, scale, grid_hz_);
 }
 
 Fidelity compare(const Trajectory& planned, const Trajectory& executed, double grid_hz) {

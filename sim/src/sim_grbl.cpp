@@ -170,7 +170,13 @@ void SimGrbl::record_occupancy() {
 
 void SimGrbl::record_sample() {
     const Axes p = machine_position();
-    log_.add({now_, p[0], p[1], p[2], pen_down(), moving() ? executor_.executed_speed() : 0.0});
+    // Speed in the page's plane (a Z pen's own motion is not drawing speed).
+    double speed = 0.0;
+    if (moving()) {
+        const Axes& u = planner_.tail().unit;
+        speed = executor_.executed_speed() * std::sqrt(u[0] * u[0] + u[1] * u[1]);
+    }
+    log_.add({now_, p[0], p[1], p[2], pen_down(), speed});
 }
 
 // ---------------------------------------------------------------------------------------------

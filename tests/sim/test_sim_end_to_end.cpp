@@ -167,9 +167,11 @@ TEST_CASE("A ΣΛ plan with long, slow tails keeps the plan's clock on SimGrbl, 
         const sim::DryRunResult r = sim::dry_run(text, sim::ProgramKind::gcode, m, grid, planned);
         CHECK(r.errors == 0);
         CHECK(r.fidelity.duration_s == Approx(report.duration_s).epsilon(0.01));
-        // (No time offset is fitted here: the first line's time on the wire shifts everything by
-        // ~10 ms, which the fast pen-up travel makes count; with the offset fitted it is ≤ 0.065.)
+        // On one clock fitted to the plan (the first line's time on the wire alone shifts the
+        // start by ~10 ms, which the fast pen-up travel makes count).
         CHECK(r.fidelity.shape_error <= 0.1);
+        CHECK(r.fidelity.shape_error_fitted <= 0.065);
+        CHECK(r.fidelity.clock_scale == Approx(1.0).margin(1e-3));
         CHECK(r.fidelity.path_deviation_mm <= 0.05);
 
         // Emitted as if the firmware could step that slowly, the same plan runs ahead of its clock.
@@ -180,6 +182,7 @@ TEST_CASE("A ΣΛ plan with long, slow tails keeps the plan's clock on SimGrbl, 
         const sim::DryRunResult n = sim::dry_run(naive, sim::ProgramKind::gcode, m, grid, planned);
         CHECK(n.fidelity.duration_s < 0.97 * report.duration_s);
         CHECK(n.fidelity.speed_error > 2.0 * r.fidelity.speed_error);
+        CHECK(n.fidelity.shape_error_fitted > 4.0 * r.fidelity.shape_error_fitted);
     }
 }
 

@@ -133,6 +133,9 @@ nlohmann::json report_json(const sim::DryRunResult& r, const std::string& machin
             {"duration_ratio", f.duration_ratio},
             {"speed_error", f.speed_error},
             {"shape_error", f.shape_error},
+            {"shape_error_fitted", f.shape_error_fitted},
+            {"clock_offset_s", f.clock_offset_s},
+            {"clock_scale", f.clock_scale},
             {"path_deviation_mm", f.path_deviation_mm},
             {"path_deviation_rms_mm", f.path_deviation_rms_mm},
             {"lines", r.lines},
@@ -220,9 +223,10 @@ void run_run(const RunOptions& o) {
         p.speed_plots.push_back(trace_speed_series(r.planned, "planned speed", "#7f7f7f"));
         p.speed_plots.push_back(trace_speed_series(r.executed, "executed speed", "#d62728"));
         char line[256];
-        std::snprintf(line, sizeof line, "executed %.3f s, planned %.3f s (ratio %.4f); speed error %.2f %%, shape error %.2f %%",
+        std::snprintf(line, sizeof line,
+                      "executed %.3f s, planned %.3f s (ratio %.4f); speed error %.2f %%, shape error %.2f %% (%.2f %% on a fitted clock)",
                       r.fidelity.duration_s, r.fidelity.planned_duration_s, r.fidelity.duration_ratio,
-                      100 * r.fidelity.speed_error, 100 * r.fidelity.shape_error);
+                      100 * r.fidelity.speed_error, 100 * r.fidelity.shape_error, 100 * r.fidelity.shape_error_fitted);
         p.notes.emplace_back(line);
         std::snprintf(line, sizeof line, "path deviation max %.4f mm, rms %.4f mm; %zu commands, %zu errors",
                       r.fidelity.path_deviation_mm, r.fidelity.path_deviation_rms_mm, r.lines, r.errors);
@@ -263,7 +267,7 @@ void setup_sim(CLI::App& root) {
         ->check(CLI::IsMember({"gcode", "ebb"}));
     run->add_option("--log", ro->log, "Timing log CSV (t,x,y,z,pen,speed at 1 kHz)");
     run->add_option("--svg", ro->svg, "SVG: planned and executed paths and speed profiles");
-    run->add_option("--report", ro->report, "JSON report: duration_s, planned_duration_s, speed_error, shape_error, path_deviation_mm, lines, …");
+    run->add_option("--report", ro->report, "JSON report: duration_s, planned_duration_s, speed_error, shape_error, shape_error_fitted, path_deviation_mm, lines, …");
     run->add_option("--plan-log", ro->plan_log, "Write the plan compared against (t,x,y,pen,vx,vy CSV at 1 kHz) here");
     run->add_option("--planned", ro->planned, "Planned trajectory CSV (from `ductus sample --machine`) to compare against; default: recomputed from the program");
     run->add_option("--baud", ro->baud, "Serial line rate modelled between streamer and device (0 = instant)")->capture_default_str();

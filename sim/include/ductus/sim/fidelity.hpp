@@ -22,6 +22,11 @@ struct Fidelity {
     double duration_ratio = 0.0;      ///< executed / planned
     double speed_error = 0.0;         ///< ‖v_exec − v_plan‖₂ / ‖v_plan‖₂ on a common grid
     double shape_error = 0.0;         ///< the same with v_exec time-scaled by the duration ratio
+    /// The same on ONE clock fitted to the plan: t_exec = start + clock_offset_s + clock_scale·t
+    /// minimising the error (what a measurement of a real machine against the plan can do).
+    double shape_error_fitted = 0.0;
+    double clock_offset_s = 0.0;
+    double clock_scale = 1.0;
     double path_deviation_mm = 0.0;   ///< largest distance of an executed pen-down point from the planned pen-down path
     double path_deviation_rms_mm = 0.0;
 };
@@ -170,6 +175,10 @@ public:
     MotionTrace take_executed() { return std::move(executed_); }
 
 private:
+    /// Shape error with the executed clock start + offset + scale·t.
+    [[nodiscard]] double clock_error(double offset, double scale, double grid_hz) const;
+    void fit_clock(Fidelity& f) const;
+
     MotionTrace planned_;
     double grid_hz_;
     PathIndex index_;
