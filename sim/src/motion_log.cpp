@@ -37,4 +37,23 @@ double occupancy_fraction_at_least(const std::vector<OccupancySample>& occupancy
     return good / (t1 - t0);
 }
 
+BusySpan occupancy_busy_span(const std::vector<OccupancySample>& occupancy) {
+    BusySpan span;
+    double t0 = -1.0, t1 = 0.0, sum = 0.0;
+    for (std::size_t i = 0; i + 1 < occupancy.size(); ++i) {
+        if (occupancy[i].blocks > 0 && t0 < 0.0) t0 = occupancy[i].t;
+        if (occupancy[i].blocks > 0) t1 = occupancy[i + 1].t;
+    }
+    for (std::size_t i = 0; i + 1 < occupancy.size(); ++i) {
+        const double a = std::max(occupancy[i].t, t0), b = std::min(occupancy[i + 1].t, t1);
+        if (b > a) sum += (b - a) * occupancy[i].blocks;
+    }
+    if (t1 > t0 && t0 >= 0.0) {
+        span.t0 = t0;
+        span.t1 = t1;
+        span.mean_blocks = sum / (t1 - t0);
+    }
+    return span;
+}
+
 }  // namespace ductus::sim

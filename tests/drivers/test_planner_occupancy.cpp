@@ -63,18 +63,9 @@ Run plot_on_sim(const std::vector<std::string>& lines, int status_mask, bool sen
     run.result = plot_grbl(t, clock, job);
     REQUIRE(run.result.completed);
     REQUIRE(grbl.bytes_lost() == 0);
-    const auto& occ = grbl.planner_occupancy();
-    double t0 = -1, t1 = 0, sum = 0;
-    for (std::size_t i = 0; i + 1 < occ.size(); ++i) {
-        if (occ[i].blocks > 0 && t0 < 0) t0 = occ[i].t;
-        if (occ[i].blocks > 0) t1 = occ[i + 1].t;
-    }
-    for (std::size_t i = 0; i + 1 < occ.size(); ++i) {
-        const double a = std::max(occ[i].t, t0), b = std::min(occ[i + 1].t, t1);
-        if (b > a) sum += (b - a) * occ[i].blocks;
-    }
-    REQUIRE(t1 > t0);
-    run.sim_mean = sum / (t1 - t0);
+    const sim::BusySpan busy = sim::occupancy_busy_span(grbl.planner_occupancy());
+    REQUIRE_FALSE(busy.empty());
+    run.sim_mean = busy.mean_blocks;
     return run;
 }
 

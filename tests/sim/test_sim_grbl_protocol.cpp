@@ -388,30 +388,26 @@ std::pair<double, double> motion_span(const SimGrbl& grbl) {
 TEST_CASE("SimGrbl starts moving about 12 ms after a dwell, as GRBL does while it parses what arrived meanwhile", "[sim][grbl]") {
     SimGrblOptions o = fast_options();
     o.log_rate_hz = 10000.0;
-    SimGrbl grbl(o);
-    Loopback link(grbl);
-    link.read_line(1.0);
-    link.write("G4 P0.051\nG1 X5 F600\n");
-    CHECK(link.read_line(1.0) == "ok");
-    const double dwell_end = link.now();
-    CHECK(link.read_line(1.0) == "ok");
-    link.advance(2.0);
-    const auto [first, last] = motion_span(grbl);
-    REQUIRE(first > 0.0);
-    // The dwell itself lasts 101 ms (P0.051: two 50 ms steps and ≈ 1 ms); the move starts the
-    // start latency after it.
-    CHECK((first - dwell_end) * 1000.0 == Approx(o.start_latency_s * 1000.0).margin(0.2));
+    // Seconds from the dwell's answer (its end) to the first motion of the move behind it.
+    auto start_after_dwell = [](const SimGrblOptions& options) {
+        SimGrbl grbl(options);
+        Loopback link(grbl);
+        link.read_line(1.0);
+        link.write("G4 P0.051\nG1 X5 F600\n");
+        CHECK(link.read_line(1.0) == "ok");
+        const double dwell_end = link.now();
+        link.advance(2.0);
+        const double first = motion_span(grbl).first;
+        REQUIRE(first > 0.0);
+        return first - dwell_end;
+    };
+    // The dwell itself lasts 101 ms (P0.051: two 50 ms steps and ≈ 1 ms, tested above); the move
+    // starts the start latency after it.
     CHECK(o.start_latency_s == Approx(0.012));
+    CHECK(start_after_dwell(o) * 1000.0 == Approx(12.0).margin(0.2));
     // Without the latency the move follows at once.
     o.start_latency_s = 0.0;
-    SimGrbl prompt(o);
-    Loopback link2(prompt);
-    link2.read_line(1.0);
-    link2.write("G4 P0.051\nG1 X5 F600\n");
-    CHECK(link2.read_line(1.0) == "ok");
-    const double end2 = link2.now();
-    link2.advance(2.0);
-    CHECK((motion_span(prompt).first - end2) * 1000.0 == Approx(0.0).margin(0.2));
+    CHECK(start_after_dwell(o) * 1000.0 == Approx(0.0).margin(0.2));
 }
 
 TEST_CASE("SimGrbl never steps slower than GRBL's AVR can: a G1 below the floor runs at 30.5 steps/s", "[sim][grbl]") {

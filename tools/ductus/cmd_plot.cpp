@@ -470,19 +470,11 @@ void run_plot(const PlotOptions& o) {
         if (auto* g = dynamic_cast<sim::SimGrbl*>(c.device.get())) {
             // Planner occupancy while the machine was moving (the link keeps the look-ahead fed).
             const auto& occ = g->planner_occupancy();
-            double t0 = -1, t1 = 0, sum = 0;
-            for (std::size_t i = 0; i + 1 < occ.size(); ++i) {
-                if (occ[i].blocks > 0 && t0 < 0) t0 = occ[i].t;
-                if (occ[i].blocks > 0) t1 = occ[i + 1].t;
-            }
-            for (std::size_t i = 0; i + 1 < occ.size(); ++i) {
-                const double a = std::max(occ[i].t, t0), b = std::min(occ[i + 1].t, t1);
-                if (b > a) sum += (b - a) * occ[i].blocks;
-            }
+            const sim::BusySpan busy = sim::occupancy_busy_span(occ);
             j["sim"] = {{"bytes_lost", g->bytes_lost()},
                         {"final_state", g->state_name()},
-                        {"planner_mean_blocks", t1 > t0 ? sum / (t1 - t0) : 0.0},
-                        {"planner_fraction_ge_12", t1 > t0 ? sim::occupancy_fraction_at_least(occ, 12, t0, t1) : 0.0}};
+                        {"planner_mean_blocks", busy.mean_blocks},
+                        {"planner_fraction_ge_12", busy.empty() ? 0.0 : sim::occupancy_fraction_at_least(occ, 12, busy.t0, busy.t1)}};
         }
         std::cout << j.dump() << "\n";
     }

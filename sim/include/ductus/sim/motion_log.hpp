@@ -44,4 +44,12 @@ struct MotionLog {
 /// Fraction of the time in [t0, t1] during which occupancy was ≥ `threshold` blocks.
 double occupancy_fraction_at_least(const std::vector<OccupancySample>& occupancy, int threshold, double t0, double t1);
 
+/// From the first to the last moment with a block queued, and the mean blocks queued over it.
+struct BusySpan {
+    double t0 = 0.0, t1 = 0.0;
+    double mean_blocks = 0.0;
+    [[nodiscard]] bool empty() const { return !(t1 > t0); }
+};
+BusySpan occupancy_busy_span(const std::vector<OccupancySample>& occupancy);
+
 }  // namespace ductus::sim
