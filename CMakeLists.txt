@@ -45,6 +45,7 @@ pkg_check_modules(LIBSERIALPORT REQUIRED IMPORTED_TARGET libserialport)
 pkg_check_modules(LIBUSB REQUIRED IMPORTED_TARGET libusb-1.0)
 pkg_check_modules(LIBEVDEV REQUIRED IMPORTED_TARGET libevdev)
 find_package(Threads REQUIRED)
+include(GNUInstallDirs)
 include(cmake/DuctusModule.cmake)
 
 # Data shipped with the program (machine presets, examples), found next to the binary or here.
@@ -58,6 +59,8 @@ add_subdirectory(firmware_link)
 add_subdirectory(drivers)
 add_subdirectory(sim)
 add_subdirectory(tools)
+# cmake --install, the CMake package and the Debian packages (docs/install.md).
+include(cmake/DuctusInstall.cmake)
 if(DUCTUS_TESTS)
   enable_testing()
   add_subdirectory(tests)

@@ -8,6 +8,7 @@ PACKAGES=(
   g++ cmake ninja-build pkg-config git
   libeigen3-dev libcli11-dev nlohmann-json3-dev catch2 libpugixml-dev
   libserialport-dev libusb-1.0-0-dev libevdev-dev libcpp-httplib-dev
+  dpkg-dev  # dpkg-shlibdeps: the Debian package's Depends (cmake/DuctusInstall.cmake)
   hershey-fonts-data umockdev
 )
 

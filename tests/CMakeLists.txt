@@ -18,7 +18,7 @@ foreach(module planner motion firmware_link drivers sim tools)
       ductus::firmware_link ductus::drivers ductus::sim nlohmann_json::nlohmann_json pugixml::pugixml Eigen3::Eigen Threads::Threads)
     target_compile_definitions(test_${module} PRIVATE
       DUCTUS_SHARED_DATA_DIR="${DUCTUS_SHARED_DATA_DIR}" DUCTUS_SOURCE_DATA_DIR="${DUCTUS_SOURCE_DATA_DIR}"
-      DUCTUS_BINARY="$<TARGET_FILE:ductus>")
+      DUCTUS_BINARY="$<TARGET_FILE:ductus>" DUCTUS_VERSION_STRING="${PROJECT_VERSION}")
     add_dependencies(test_${module} ductus)
     # The ML training tests get the ctest label "training" (Catch tags [train], [slow], [oneshot]), so
     # a pass can leave them out: ctest -LE training (scripts/sanitize.sh, SANITIZE_CTEST_ARGS).
@@ -52,4 +52,29 @@ if(DUCTUS_NODE AND EXISTS /usr/bin/chromium AND EXISTS ${CMAKE_CURRENT_SOURCE_DI
   add_test(NAME "browser: studio" COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/browser/run.sh $<TARGET_FILE:ductus>
     ${CMAKE_BINARY_DIR}/studio-browser)
   set_tests_properties("browser: studio" PROPERTIES TIMEOUT 300)
+endif()
+
+# Installing (issue 23, docs/install.md): `cmake --install` into a scratch prefix (a fixture), what it
+# holds, an external CMake project built and run against it, and the Debian package unpacked into a
+# scratch root. Shell scripts in tests/install; their scratch space is under the build folder.
+set(DUCTUS_INSTALL_TESTS ${CMAKE_BINARY_DIR}/install-tests)
+add_test(NAME "install: cmake --install into a scratch prefix"
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/install/install_tree.sh ${CMAKE_BINARY_DIR} ${DUCTUS_INSTALL_TESTS}/prefix)
+set_tests_properties("install: cmake --install into a scratch prefix" PROPERTIES FIXTURES_SETUP ductus_installed TIMEOUT 180)
+add_test(NAME "install: binary, installed data, a man page per command, completions, udev rules, CMake package"
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/install/check_tree.sh ${DUCTUS_INSTALL_TESTS}/prefix)
+add_test(NAME "install: an external CMake project finds, links and runs the installed libraries"
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/install/consumer.sh ${DUCTUS_INSTALL_TESTS}/prefix
+    ${CMAKE_CURRENT_SOURCE_DIR}/install/consumer ${DUCTUS_INSTALL_TESTS}/consumer)
+set_tests_properties("install: binary, installed data, a man page per command, completions, udev rules, CMake package"
+  "install: an external CMake project finds, links and runs the installed libraries"
+  PROPERTIES FIXTURES_REQUIRED ductus_installed TIMEOUT ${DUCTUS_TEST_TIMEOUT})
+add_test(NAME "install: the Debian package, unpacked into a scratch root, runs on its own data"
+  COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/install/deb.sh ${CMAKE_BINARY_DIR} ${DUCTUS_INSTALL_TESTS}/deb)
+set_tests_properties("install: the Debian package, unpacked into a scratch root, runs on its own data" PROPERTIES TIMEOUT ${DUCTUS_TEST_TIMEOUT})
+if(DUCTUS_SANITIZE)
+  # Not in the ASan + UBSan pass: nobody ships or links against a sanitizer build, and the code they
+  # run (compile, sim run, the libraries) is under the sanitizers in the CLI and module tests already.
+  set_tests_properties("install: the Debian package, unpacked into a scratch root, runs on its own data"
+    "install: an external CMake project finds, links and runs the installed libraries" PROPERTIES DISABLED TRUE)
 endif()

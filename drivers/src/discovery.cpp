@@ -3,10 +3,18 @@
 #include <libserialport.h>
 #include <libusb-1.0/libusb.h>
 
+#include <fcntl.h>
+#include <grp.h>
+#include <pwd.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <algorithm>
 #include <array>
 #include <chrono>
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <thread>
 
 namespace ductus::drivers {
@@ -95,6 +103,94 @@ std::vector<UsbDeviceInfo> list_usb_devices() {
     if (n >= 0) libusb_free_device_list(list, 1);
     libusb_exit(ctx);
     return out;
+}
+
+namespace {
+
+std::string mode_string(mode_t m) {
+    std::string s = S_ISCHR(m) ? "c" : S_ISBLK(m) ? "b" : S_ISFIFO(m) ? "p" : S_ISDIR(m) ? "d" : S_ISREG(m) ? "-" : "?";
+    const char* rwx = "rwxrwxrwx";
+    for (int i = 0; i < 9; ++i) s += (m & (0400u >> i)) ? rwx[i] : '-';
+    return s;
+}
+
+std::string group_name(gid_t gid) {
+    if (const group* g = ::getgrgid(gid)) return g->gr_name;
+    return std::to_string(gid);
+}
+
+std::string user_name(uid_t uid) {
+    if (const passwd* p = ::getpwuid(uid)) return p->pw_name;
+    return std::to_string(uid);
+}
+
+}  // namespace
+
+NodeAccessContext node_access_context(const std::string& path) {
+    NodeAccessContext c;
+    struct stat st {};
+    if (::stat(path.c_str(), &st) != 0) return c;
+    c.owner = user_name(st.st_uid);
+    c.group = group_name(st.st_gid);
+    c.mode = mode_string(st.st_mode);
+    // This session's groups.
+    c.in_group_now = ::getegid() == st.st_gid;
+    const int n = ::getgroups(0, nullptr);
+    if (n > 0) {
+        std::vector<gid_t> groups(static_cast<std::size_t>(n));
+        const int got = ::getgroups(n, groups.data());
+        for (int i = 0; i < got; ++i) c.in_group_now = c.in_group_now || groups[static_cast<std::size_t>(i)] == st.st_gid;
+    }
+    // The group database: what the next login will have.
+    if (const passwd* p = ::getpwuid(::geteuid())) {
+        int count = 64;
+        std::vector<gid_t> groups(static_cast<std::size_t>(count));
+        if (::getgrouplist(p->pw_name, p->pw_gid, groups.data(), &count) < 0) {
+            groups.resize(static_cast<std::size_t>(count));
+            ::getgrouplist(p->pw_name, p->pw_gid, groups.data(), &count);
+        }
+        for (int i = 0; i < count && i < static_cast<int>(groups.size()); ++i)
+            c.in_group_database = c.in_group_database || groups[static_cast<std::size_t>(i)] == st.st_gid;
+    }
+    return c;
+}
+
+PortAccess describe_port_access(const std::string& path, int error, const NodeAccessContext& node) {
+    PortAccess a;
+    a.ok = error == 0;
+    a.error = error;
+    if (a.ok) return a;
+    const std::string rules = "install ductus's udev rules (" + std::string(kUdevRulesPath) +
+                              ", in the ductus package; docs/install.md), then unplug and replug the device";
+    if (error == EACCES || error == EPERM) {
+        a.cause = "permission denied: " + path;
+        if (!node.group.empty()) a.cause += " (" + node.owner + ":" + node.group + ", " + node.mode + ")";
+        const std::string& g = node.group;
+        if (!g.empty() && node.in_group_database && !node.in_group_now) {
+            a.fix = "you are in the " + g + " group, but this login session is not yet: log out and in again (or run `newgrp " + g + "`)";
+        } else if (!g.empty() && g != "root" && !node.in_group_now) {
+            a.fix = "add yourself to the " + g + " group (sudo usermod -aG " + g + " $USER, then log in again) or " + rules;
+        } else {
+            a.fix = rules + ", or ask the administrator for read and write access to " + path;
+        }
+    } else if (error == ENOENT) {
+        a.cause = "no such device node: " + path;
+        a.fix = "the device was unplugged or renamed; plug it in and run `ductus ports` again";
+    } else if (error == ENXIO || error == ENODEV) {
+        a.cause = path + ": no device behind this node";
+        a.fix = "unplug and replug the device";
+    } else {
+        a.cause = path + ": " + std::strerror(error);
+    }
+    return a;
+}
+
+PortAccess check_port_access(const std::string& path) {
+    // access(), not faccessat(AT_EACCESS): the same for a program that is not set-uid, and umockdev
+    // (the device tests) fakes access() but not faccessat().
+    if (::access(path.c_str(), R_OK | W_OK) == 0) return {};
+    const int error = errno;
+    return describe_port_access(path, error, node_access_context(path));
 }
 
 std::optional<PortInfo> choose_port(const std::vector<PortInfo>& ports, std::span<const std::string_view> kinds) {

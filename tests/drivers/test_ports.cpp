@@ -2,7 +2,14 @@
 // the VID:PID table, and waiting for a device through a fake enumerator.
 #include <catch2/catch.hpp>
 
+#include <grp.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdlib>
 #include <filesystem>
+#include <fstream>
 
 #include <nlohmann/json.hpp>
 
@@ -180,4 +187,76 @@ TEST_CASE("libusb hot-plug opens where libusb has it, and an empty bus only time
     }
     // Returns (the call is bounded by its timeout), and nothing is plugged in inside the sandbox.
     CHECK_FALSE(hp->wait_for_arrival(0.2));
+}
+
+// --- why a port cannot be opened (issue 23) -------------------------------------------------------
+
+TEST_CASE("a port this user may not open is explained: the group to join and the udev rules", "[ports][access]") {
+    NodeAccessContext node{"root", "dialout", "crw-rw----", false, false};
+    const PortAccess a = describe_port_access("/dev/ttyUSB0", EACCES, node);
+    CHECK_FALSE(a.ok);
+    CHECK(a.error == EACCES);
+    CHECK(a.cause == "permission denied: /dev/ttyUSB0 (root:dialout, crw-rw----)");
+    CHECK(a.fix.find("add yourself to the dialout group (sudo usermod -aG dialout $USER, then log in again)") == 0);
+    CHECK(a.fix.find("udev rules (/usr/lib/udev/rules.d/70-ductus.rules") != std::string::npos);
+    CHECK(a.message() == a.cause + ": " + a.fix);
+    // Added to the group since logging in: the session, not the group, is what is missing.
+    node.in_group_database = true;
+    const PortAccess later = describe_port_access("/dev/ttyUSB0", EACCES, node);
+    CHECK(later.fix.find("you are in the dialout group, but this login session is not yet: log out and in again") == 0);
+    // A node only root's group may use: the rules, not a group to join.
+    const PortAccess rooted = describe_port_access("/dev/ttyACM0", EPERM, {"root", "root", "crw-------", false, false});
+    CHECK(rooted.fix.find("install ductus's udev rules") == 0);
+    CHECK(rooted.fix.find("usermod") == std::string::npos);
+    // Gone, or no device behind it.
+    CHECK(describe_port_access("/dev/ttyACM3", ENOENT, {}).cause == "no such device node: /dev/ttyACM3");
+    CHECK(describe_port_access("/dev/ttyACM3", ENXIO, {}).fix == "unplug and replug the device");
+    CHECK(describe_port_access("/dev/ttyACM3", 0, {}).ok);
+}
+
+TEST_CASE("ductus ports checks a node given on the command line: missing, usable, or not for this user", "[ports][access]") {
+    test::TempDir dir;
+    // Missing (works as root too: no permission check is involved).
+    const auto missing = test::run_ductus("ports --json " + dir.file("ttyGONE"), 30);
+    REQUIRE(missing.exit_code == 0);
+    const auto mj = nlohmann::json::parse(missing.out);
+    const auto& entry = mj["ports"].back();
+    CHECK(entry["path"] == dir.file("ttyGONE"));
+    CHECK(entry["access"]["ok"] == false);
+    CHECK(entry["access"]["errno"] == "ENOENT");
+    const auto missing_text = test::run_ductus("ports " + dir.file("ttyGONE"), 30);
+    CHECK(missing_text.out.find(dir.file("ttyGONE") + "  (unrecognised)\n  cannot open: no such device node: " + dir.file("ttyGONE")) !=
+          std::string::npos);
+
+    // A node as udev makes it for a USB-serial board: root:dialout, mode 0660.
+    const std::string node = dir.file("ttyUSB9");
+    std::ofstream(node).put('\n');
+    const group* dialout = ::getgrnam("dialout");
+    REQUIRE(dialout != nullptr);  // Debian's static group 20
+    REQUIRE(::chown(node.c_str(), 0, dialout->gr_gid) == 0);
+    REQUIRE(::chmod(node.c_str(), 0660) == 0);
+    std::filesystem::permissions(dir.path(), std::filesystem::perms::owner_all | std::filesystem::perms::group_exec |
+                                                 std::filesystem::perms::others_exec);
+    // This process may use it (as root, or as its owner).
+    const auto mine = nlohmann::json::parse(test::run_ductus("ports --json " + node, 30).out);
+    CHECK(mine["ports"].back()["access"]["ok"] == (::geteuid() == 0));
+
+    // An unprivileged user outside dialout may not: run ductus as `nobody` (tests run as root, where
+    // every permission check passes). Needs setpriv and a build folder `nobody` can read.
+    const std::string as_nobody = "timeout 30 setpriv --reuid=65534 --regid=65534 --clear-groups ";
+    if (::geteuid() != 0 || std::system((as_nobody + DUCTUS_BINARY + " --version >/dev/null 2>&1").c_str()) != 0) {
+        WARN("skipped the unprivileged run: needs root, setpriv and a ductus binary that user 65534 can run");
+        return;
+    }
+    const std::string out = dir.file("nobody.json"), txt = dir.file("nobody.txt");
+    REQUIRE(std::system((as_nobody + DUCTUS_BINARY + " ports --json " + node + " >" + out).c_str()) == 0);
+    const auto theirs = nlohmann::json::parse(test::slurp(out))["ports"].back();
+    CHECK(theirs["access"]["ok"] == false);
+    CHECK(theirs["access"]["errno"] == "EACCES");
+    CHECK(theirs["access"]["cause"] == "permission denied: " + node + " (root:dialout, -rw-rw----)");
+    CHECK(theirs["access"]["fix"].get<std::string>().find("add yourself to the dialout group (sudo usermod -aG dialout $USER") == 0);
+    REQUIRE(std::system((as_nobody + DUCTUS_BINARY + " ports " + node + " >" + txt).c_str()) == 0);
+    const std::string text = test::slurp(txt);
+    CHECK(text.find("cannot open: permission denied: " + node) != std::string::npos);
+    CHECK(text.find("udev rules") != std::string::npos);
 }

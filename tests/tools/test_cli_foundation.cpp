@@ -1,6 +1,8 @@
 // End-to-end: the ductus binary's render, sample and --version.
 #include <catch2/catch.hpp>
 
+#include <cstdlib>
+
 #include <pugixml.hpp>
 
 #include "ductus/planner/plan_json.hpp"
@@ -19,7 +21,20 @@ const std::string kExample = std::string(DUCTUS_SOURCE_DATA_DIR) + "/examples/lo
 TEST_CASE("ductus --version", "[cli]") {
     const auto r = run_ductus("--version");
     CHECK(r.exit_code == 0);
-    CHECK_THAT(r.out, Contains("ductus"));
+    CHECK(r.out.rfind(std::string("ductus ") + DUCTUS_VERSION_STRING + " (", 0) == 0);
+    // The binary in its build folder reads the sources' data (installed, it reads PREFIX/share/ductus:
+    // tests/install), and names it.
+    CHECK_THAT(r.out, Contains(std::string("\ndata: ") + DUCTUS_SOURCE_DATA_DIR + " (source tree)\n"));
+    // Built from a git checkout: the commit, in full.
+    if (std::system(("git -C " + std::string(DUCTUS_SOURCE_DATA_DIR) + " rev-parse HEAD >/dev/null 2>&1").c_str()) == 0) {
+        const auto at = r.out.find("\ncommit ");
+        REQUIRE(at != std::string::npos);
+        CHECK(r.out.substr(at + 8).find_first_not_of("0123456789abcdef") == 40);
+    }
+    ::setenv("DUCTUS_DATA_DIR", "/nonexistent/ductus-data", 1);  // ctest runs each test case in its own process
+    const auto bad = run_ductus("--version", 30);
+    ::unsetenv("DUCTUS_DATA_DIR");
+    CHECK_THAT(bad.out, Contains("data: DUCTUS_DATA_DIR=/nonexistent/ductus-data is not a folder"));
 }
 
 TEST_CASE("render writes SVG that parses, with the trajectory and a speed plot", "[cli][render]") {

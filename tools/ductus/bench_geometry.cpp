@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "command.hpp"
+#include "data_dir.hpp"
 #include "ductus/motion/machine.hpp"
 #include "ductus/planner/errors.hpp"
 #include "motion_cli.hpp"
@@ -110,7 +111,7 @@ void run_geometry_bench(const std::vector<std::string>& args) {
     }
     if (files.empty())
         for (const char* f : {"axidraw-woolf.svg", "vpype-7k_lines.svg"})
-            files.push_back(std::string(DUCTUS_SOURCE_DATA_DIR) + "/reference/svg/" + f);
+            files.push_back((data_dir() / "reference/svg" / f).string());
     nlohmann::json results = nlohmann::json::array();
     for (const std::string& f : files) {
         nlohmann::json row{{"file", std::filesystem::path(f).filename().string()}};

@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "command.hpp"
+#include "data_dir.hpp"
 #include "ductus/planner/drawing_io.hpp"
 #include "ductus/planner/errors.hpp"
 #include "ductus/planner/path_optimise.hpp"
@@ -145,7 +146,7 @@ void run_paths_bench(const std::vector<std::string>& args) {
         }
     }
     nlohmann::json out{{"benchmark", "paths"}};
-    const std::string woolf_path = std::string(DUCTUS_SOURCE_DATA_DIR) + "/reference/svg/axidraw-woolf.svg";
+    const std::string woolf_path = (data_dir() / "reference/svg/axidraw-woolf.svg").string();
     const Trace woolf = read_drawing_file(woolf_path);
     out["woolf"] = optimise_row(woolf, top_left(woolf));
     const Trace generated = generated_drawing(count, seed);

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "command.hpp"
+#include "data_dir.hpp"
 #include "ductus/motion/compile.hpp"
 #include "ductus/planner/plan_json.hpp"
 #include "ductus/sim/dry_run.hpp"
@@ -66,7 +67,7 @@ void run_sim_bench(const std::vector<std::string>&) {
     // The bundled example plan, a reconstructed graffiti tag and a handwritten letter.
     for (const char* drawing : {"examples/loops.plan.json", "reference/gml/temptTag-2010_6_7_14_52_1.gml",
                                 "reference/handwriting/jules/A.gml"}) {
-    const Trajectory input = sample_plan(load_plan_input(std::string(DUCTUS_SOURCE_DATA_DIR) + "/" + drawing), 1000.0);
+    const Trajectory input = sample_plan(load_plan_input((data_dir() / drawing).string()), 1000.0);
     for (const char* name : {"grbl-servo", "grbl-z", "axidraw"}) {
         const motion::MachineProfile m = motion::preset(name);
         const motion::CompileOptions co;

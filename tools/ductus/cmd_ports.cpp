@@ -1,4 +1,7 @@
-// ductus ports [--json] [--usb]: serial ports with their USB identity and the recognised device kind.
+// ductus ports [NODE…] [--json] [--usb]: serial ports with their USB identity and the recognised device
+// kind, and for each one whether this user may open it, and if not why and what to do (issue 23).
+#include <algorithm>
+#include <cerrno>
 #include <cstdio>
 #include <iostream>
 #include <memory>
@@ -16,7 +19,20 @@ struct PortsOptions {
     bool json = false;
     bool usb = false;
     double wait_s = -1;
+    std::vector<std::string> nodes;  ///< checked as well, whether or not libserialport lists them
 };
+
+/// "EACCES" for the JSON (stable across locales, unlike strerror).
+std::string errno_name(int e) {
+    switch (e) {
+    case EACCES: return "EACCES";
+    case EPERM: return "EPERM";
+    case ENOENT: return "ENOENT";
+    case ENXIO: return "ENXIO";
+    case ENODEV: return "ENODEV";
+    default: return std::to_string(e);
+    }
+}
 
 std::string hex4(std::uint16_t v) {
     char buf[8];
@@ -36,6 +52,16 @@ void run_ports(const PortsOptions& o) {
     } else {
         ports = e.list();
     }
+    for (const std::string& node : o.nodes) {
+        if (std::any_of(ports.begin(), ports.end(), [&](const drivers::PortInfo& p) { return p.path == node; })) continue;
+        drivers::PortInfo given;
+        given.path = node;
+        given.description = "given on the command line";
+        given.transport = "unknown";
+        ports.push_back(std::move(given));
+    }
+    std::vector<drivers::PortAccess> access;
+    for (const auto& p : ports) access.push_back(drivers::check_port_access(p.path));
     if (o.json) {
         nlohmann::json arr = nlohmann::json::array();
         for (const auto& p : ports) {
@@ -44,6 +70,9 @@ void run_ports(const PortsOptions& o) {
                                 {"kind", p.kind}, {"kind_name", p.kind_name}};
             j["vid"] = p.vid ? nlohmann::json(hex4(*p.vid)) : nlohmann::json(nullptr);
             j["pid"] = p.pid ? nlohmann::json(hex4(*p.pid)) : nlohmann::json(nullptr);
+            const drivers::PortAccess& a = access[arr.size()];
+            j["access"] = {{"ok", a.ok}, {"errno", a.ok ? nlohmann::json(nullptr) : nlohmann::json(errno_name(a.error))},
+                           {"cause", a.cause}, {"fix", a.fix}};
             arr.push_back(j);
         }
         nlohmann::json out = {{"ports", arr}};
@@ -58,12 +87,14 @@ void run_ports(const PortsOptions& o) {
         return;
     }
     if (ports.empty()) std::cout << "no serial ports found\n";
-    for (const auto& p : ports) {
+    for (std::size_t i = 0; i < ports.size(); ++i) {
+        const drivers::PortInfo& p = ports[i];
         std::cout << p.path;
         if (p.vid && p.pid) std::cout << "  " << hex4(*p.vid) << ":" << hex4(*p.pid);
         if (!p.product.empty()) std::cout << "  " << p.product;
         if (!p.serial.empty()) std::cout << "  serial " << p.serial;
         std::cout << "  " << (p.kind.empty() ? "(unrecognised)" : p.kind + ": " + p.kind_name) << "\n";
+        if (!access[i].ok) std::cout << "  cannot open: " << access[i].message() << "\n";
     }
     if (o.usb) {
         for (const auto& u : drivers::list_usb_devices()) {
@@ -75,7 +106,9 @@ void run_ports(const PortsOptions& o) {
 
 void setup_ports(CLI::App& root) {
     auto o = std::make_shared<PortsOptions>();
-    CLI::App* cmd = root.add_subcommand("ports", "List serial ports and USB devices: VID:PID, product, serial number, recognised kind");
+    CLI::App* cmd = root.add_subcommand("ports", "List serial ports and USB devices: VID:PID, product, serial number, recognised kind, "
+                                                 "and why a port cannot be opened (permissions: docs/install.md)");
+    cmd->add_option("node", o->nodes, "Device nodes to check as well (e.g. /dev/ttyUSB0), listed or not");
     cmd->add_flag("--json", o->json, "Machine-readable list");
     cmd->add_flag("--usb", o->usb, "Also list USB devices seen by libusb");
     cmd->add_option("--wait-for-device", o->wait_s, "Wait up to this many seconds for a known device to appear")

@@ -7,11 +7,13 @@
 #include <CLI/CLI.hpp>
 
 #include "command.hpp"
+#include "data_dir.hpp"
 #include "ductus/planner/errors.hpp"
 
 int main(int argc, char** argv) {
     CLI::App app{"ductus: drawings planned with the Sigma-Lognormal model of handwriting and plotted with human-like motion"};
-    app.set_version_flag("--version", std::string("ductus ") + DUCTUS_VERSION);
+    // The version, the commit built from and the data folder in use (computed only when asked).
+    app.set_version_flag("--version", [] { return ductus::cli::version_text(); });
     app.require_subcommand(1);
     app.fallthrough(false);
     ductus::cli::setup_all_commands(app);

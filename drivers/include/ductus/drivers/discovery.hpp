@@ -57,6 +57,35 @@ std::vector<UsbDeviceInfo> list_usb_devices();
 /// Fills kind/kind_name from the table.
 void classify(PortInfo& p);
 
+/// Whether this process may open a device node for reading and writing, and if not why and what to
+/// do (issue 23: `ductus ports` says so instead of `plot` failing later). Checked with
+/// access(R_OK | W_OK), never by opening the node: opening an Arduino's port resets the board.
+struct PortAccess {
+    bool ok = true;
+    int error = 0;       ///< errno of the failed check (EACCES, ENOENT, …)
+    std::string cause;   ///< "permission denied: /dev/ttyUSB0 (root:dialout, crw-rw----)"
+    std::string fix;     ///< what to do about it; empty when nothing specific helps
+    [[nodiscard]] std::string message() const { return fix.empty() ? cause : cause + ": " + fix; }
+};
+
+/// Who may use a node, and whether this user is in its group now (this login session) or only in
+/// the group database (added since logging in).
+struct NodeAccessContext {
+    std::string owner, group;   ///< names (numbers when unknown); empty when the node could not be read
+    std::string mode;           ///< "crw-rw----"
+    bool in_group_now = false;
+    bool in_group_database = false;
+};
+
+/// The udev rules file the package installs (packaging/udev/70-ductus.rules).
+inline constexpr std::string_view kUdevRulesPath = "/usr/lib/udev/rules.d/70-ductus.rules";
+
+PortAccess check_port_access(const std::string& path);
+/// The classification and wording, for any errno (the seam for tests: they run as root).
+PortAccess describe_port_access(const std::string& path, int error, const NodeAccessContext& node);
+/// The node's owner, group and mode, and this process's membership in that group.
+NodeAccessContext node_access_context(const std::string& path);
+
 /// The first port whose kind is in `kinds` (in order of preference), else nullopt.
 std::optional<PortInfo> choose_port(const std::vector<PortInfo>& ports, std::span<const std::string_view> kinds);
 
