@@ -2,8 +2,10 @@
 // back to termios for those).
 #include <libserialport.h>
 
+#include <cerrno>
 #include <string>
 
+#include "ductus/drivers/discovery.hpp"
 #include "ductus/drivers/transport.hpp"
 
 namespace ductus::drivers {
@@ -21,9 +23,13 @@ public:
     SerialPortTransport(std::string path, int baud) : path_(std::move(path)) {
         if (sp_get_port_by_name(path_.c_str(), &port_) != SP_OK) throw WorkError("no serial port " + path_ + ": " + sp_error_text());
         if (sp_open(port_, SP_MODE_READ_WRITE) != SP_OK) {
+            const int code = sp_last_error_code();
             const std::string e = sp_error_text();
             sp_free_port(port_);
             port_ = nullptr;
+            // Permissions: the cause and the fix, as `ductus ports` words them (issue 23).
+            if (code == EACCES || code == EPERM)
+                throw WorkError("cannot open the port: " + describe_port_access(path_, code, node_access_context(path_)).message());
             throw WorkError("cannot open " + path_ + ": " + e);
         }
         sp_set_baudrate(port_, baud);

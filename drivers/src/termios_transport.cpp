@@ -9,6 +9,7 @@
 #include <cstring>
 #include <string>
 
+#include "ductus/drivers/discovery.hpp"
 #include "ductus/drivers/transport.hpp"
 
 namespace ductus::drivers {
@@ -34,7 +35,12 @@ class TermiosTransport final : public Transport {
 public:
     TermiosTransport(std::string path, int baud) : path_(std::move(path)) {
         fd_ = ::open(path_.c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
-        if (fd_ < 0) throw WorkError("cannot open " + path_ + ": " + std::strerror(errno));
+        if (fd_ < 0) {
+            const int e = errno;
+            // Permissions: the cause and the fix, as `ductus ports` words them (issue 23).
+            if (e == EACCES || e == EPERM) throw WorkError("cannot open the port: " + describe_port_access(path_, e, node_access_context(path_)).message());
+            throw WorkError("cannot open " + path_ + ": " + std::strerror(e));
+        }
         termios tio{};
         if (::tcgetattr(fd_, &tio) != 0) {
             const int e = errno;
