@@ -22,7 +22,8 @@ $DUCTUS compile "$OUT/tag.plan.json" --machine "$MACHINE" --format gcode -o "$OU
   --report "$OUT/tag.compile.json" --svg "$OUT/tag.planned.svg"
 
 echo "== stream to the simulated GRBL over a pty (real time)"
-$DUCTUS sim serve grbl --machine "$MACHINE" --speed 1 --link "$OUT/grbl.pty" --log "$OUT/tag.timing.csv" --json \
+# $10=3: status reports with buffer data (Bf:), so that the plot can report the planner's occupancy.
+$DUCTUS sim serve grbl --machine "$MACHINE" --speed 1 --setting 10=3 --link "$OUT/grbl.pty" --log "$OUT/tag.timing.csv" --json \
   > "$OUT/sim-serve.json" &
 SERVER=$!
 stop_server() { kill -TERM "$SERVER" 2>/dev/null || true; wait "$SERVER" 2>/dev/null || true; }
