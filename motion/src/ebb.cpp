@@ -125,8 +125,9 @@ void emit_phase(EbbWriter& w, const Timeline& tl, const Phase& ph, const Machine
 
 }  // namespace
 
-Program emit_ebb(const Timeline& tl, const MachineProfile& m, ProgramReport& r) {
+Program emit_ebb(Timeline& tl, const MachineProfile& m, ProgramReport& r) {
     Program p;
+    p.commands.reserve(command_capacity_hint(tl));
     p.dialect = Dialect::ebb;
     EbbWriter w(m, p);
     w.at = m.home;
@@ -173,8 +174,11 @@ Program emit_ebb(const Timeline& tl, const MachineProfile& m, ProgramReport& r) 
                 std::snprintf(buf, sizeof buf, "SP,0,%lld", ms);
                 w.command(CommandKind::pen_down, buf, ms);
                 break;
-            case PhaseKind::travel:
-            case PhaseKind::draw: emit_phase(w, tl, ph, m, r); break;
+            case PhaseKind::travel: emit_phase(w, tl, ph, m, r); break;
+            case PhaseKind::draw:
+                emit_phase(w, tl, ph, m, r);
+                release_gesture(tl, ph.gesture);
+                break;
             case PhaseKind::pause:
                 // The board has no pause of its own: the host waits here (`ductus plot`) once the FIFO has run out.
                 p.pauses.push_back(pause_record(tl, ph, p.commands.size()));

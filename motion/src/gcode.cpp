@@ -493,7 +493,7 @@ void check_firmware_limits(const std::vector<Segment>& seg, const MachineProfile
 
 }  // namespace
 
-Program emit_gcode(const Timeline& tl, const MachineProfile& m, ProgramReport& r) {
+Program emit_gcode(Timeline& tl, const MachineProfile& m, ProgramReport& r) {
     Program p;
     p.dialect = m.dialect;
     std::size_t samples = 0;
@@ -520,7 +520,10 @@ Program emit_gcode(const Timeline& tl, const MachineProfile& m, ProgramReport& r
             case PhaseKind::pen_up: w.pen(false, ph.z_time, settle_up); break;
             case PhaseKind::pen_down: w.pen(true, ph.z_time, settle_up); break;
             case PhaseKind::travel: w.rapid(ph.to, ph.duration, std::max(kMinFeed, round_to(ph.travel.v_peak * 60.0, 0.01))); break;
-            case PhaseKind::draw: emit_draw(w, tl.gestures[ph.gesture], m, ph.duration, r, segments); break;
+            case PhaseKind::draw:
+                emit_draw(w, tl.gestures[ph.gesture], m, ph.duration, r, segments);
+                release_gesture(tl, ph.gesture);
+                break;
             case PhaseKind::pause:
                 // GRBL finishes what it holds, then holds (Hold:0) until cycle start '~'; Marlin waits for the user.
                 p.pauses.push_back(pause_record(tl, ph, p.commands.size()));

@@ -26,9 +26,18 @@ std::string area_text(const WorkArea& w) {
 
 }  // namespace
 
-LayoutResult layout_placed(const Trajectory& input, const MachineProfile& m, const LayoutOptions& o, bool clip) {
-    LayoutResult result;
-    std::vector<PlacedGesture>& out = result.gestures;
+namespace {
+
+/// Whole as one gesture: every sample pen down, in one segment.
+bool single_run(const Trajectory& t) {
+    if (t.samples.empty()) return false;
+    const std::uint32_t segment = t.samples.front().segment;
+    return std::all_of(t.samples.begin(), t.samples.end(), [&](const Sample& s) { return s.pen_down && s.segment == segment; });
+}
+
+/// Appends the pen-down runs of `input` (a new gesture wherever the segment changes or the pen comes
+/// down again) to `out`, copying the samples; `count` numbers them.
+void split_runs(const Trajectory& input, std::vector<PlacedGesture>& out, std::uint32_t& count) {
     // Count the runs first so each gesture's samples are allocated once.
     std::vector<std::size_t> sizes;
     {
@@ -40,32 +49,36 @@ LayoutResult layout_placed(const Trajectory& input, const MachineProfile& m, con
             ++sizes.back();
         }
     }
-    out.reserve(sizes.size());
-    // Pen-down runs: a new gesture wherever the segment changes or the pen comes down again.
+    out.reserve(out.size() + sizes.size());
     bool open = false;
     std::uint32_t segment = 0;
-    std::uint32_t count = 0;
+    std::size_t run = 0;
     for (const Sample& s : input.samples) {
         if (!s.pen_down) {
             open = false;
             continue;
         }
-        if (!std::isfinite(s.t) || !std::isfinite(s.position.x) || !std::isfinite(s.position.y))
-            throw InputError("trajectory sample at t = " + std::to_string(s.t) + " is not finite");
         if (!open || s.segment != segment) {
-            out.push_back({count, {}});
-            out.back().samples.reserve(sizes[count++]);
+            out.push_back({count++, {}});
+            out.back().samples.reserve(sizes[run++]);
             segment = s.segment;
             open = true;
         }
         out.back().samples.push_back(s);
     }
+}
+
+/// Each gesture on its own clock and the whole placed on the work area, in place.
+void place(LayoutResult& result, const MachineProfile& m, const LayoutOptions& o, bool clip) {
+    std::vector<PlacedGesture>& out = result.gestures;
     const double angle = o.rotation_deg * std::numbers::pi / 180.0;
     Vec2 lo{std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
     Vec2 hi = -lo;
     for (PlacedGesture& g : out) {
         const double t0 = g.samples.front().t;
         for (Sample& s : g.samples) {
+            if (!std::isfinite(s.t) || !std::isfinite(s.position.x) || !std::isfinite(s.position.y))
+                throw InputError("trajectory sample at t = " + std::to_string(s.t) + " is not finite");
             if (s.t < t0) throw InputError("trajectory times go backwards at t = " + std::to_string(s.t));
             s.t -= t0;
             const Vec2 p = angle != 0.0 ? rotate(s.position, angle) : s.position;
@@ -73,7 +86,7 @@ LayoutResult layout_placed(const Trajectory& input, const MachineProfile& m, con
             hi = {std::max(hi.x, p.x), std::max(hi.y, p.y)};
         }
     }
-    if (out.empty()) return result;
+    if (out.empty()) return;
     result.placement = place_drawing(o.place_by.value_or(Box2{lo, hi}), m, o, o.slack_mm, clip);
     const Affine2& t = result.placement.to_machine;
     for (PlacedGesture& g : out)
@@ -81,6 +94,30 @@ LayoutResult layout_placed(const Trajectory& input, const MachineProfile& m, con
             s.position = t.apply(s.position);
             s.velocity = t.apply_vector(s.velocity);
         }
+}
+
+}  // namespace
+
+LayoutResult layout_placed(const Trajectory& input, const MachineProfile& m, const LayoutOptions& o, bool clip) {
+    LayoutResult result;
+    std::uint32_t count = 0;
+    split_runs(input, result.gestures, count);
+    place(result, m, o, clip);
+    return result;
+}
+
+LayoutResult layout_placed(std::vector<Trajectory>&& runs, const MachineProfile& m, const LayoutOptions& o, bool clip) {
+    LayoutResult result;
+    std::uint32_t count = 0;
+    for (Trajectory& run : runs) {
+        if (single_run(run)) {
+            result.gestures.push_back({count++, std::move(run.samples)});
+        } else {
+            split_runs(run, result.gestures, count);
+            std::vector<Sample>().swap(run.samples);
+        }
+    }
+    place(result, m, o, clip);
     return result;
 }
 

@@ -1,9 +1,13 @@
 #include "timeline.hpp"
 
 #include <algorithm>
-#include <ctime>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
+#include <functional>
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 
 #include "ductus/motion/firmware_model.hpp"
 #include "ductus/motion/kinematics.hpp"
@@ -176,12 +180,9 @@ Timing timing_for(const MachineProfile& m, OutputFormat f) {
     }
 }
 
-Timeline build_timeline(const Trajectory& input, const MachineProfile& m, const CompileOptions& o, Timing timing,
-                        Trajectory* release) {
+Timeline build_timeline(LayoutResult placed, const MachineProfile& m, const CompileOptions& o, Timing timing) {
     const double quantum = timing.quantum;
     Timeline tl;
-    LayoutResult placed = layout_placed(input, m, o.layout, o.clip);
-    if (release) std::vector<Sample>().swap(release->samples);  // the gestures hold the samples now
     tl.gestures = std::move(placed.gestures);
     tl.placement = std::move(placed.placement);
     tl.clipped = guard_envelope(tl.gestures, m, o.clip, o.layout.slack_mm);
@@ -331,6 +332,25 @@ Timeline build_timeline(const Trajectory& input, const MachineProfile& m, const 
     return tl;
 }
 
+void release_gesture(Timeline& tl, std::uint32_t gesture) {
+    std::vector<Sample>& samples = tl.gestures[gesture].samples;
+    tl.released_bytes += samples.capacity() * sizeof(Sample);
+    std::vector<Sample>().swap(samples);
+#if defined(__GLIBC__)
+    constexpr std::size_t kTrimBytes = std::size_t{32} << 20;
+    if (tl.released_bytes >= kTrimBytes) {
+        malloc_trim(0);
+        tl.released_bytes = 0;
+    }
+#endif
+}
+
+std::size_t command_capacity_hint(const Timeline& tl) {
+    std::size_t samples = 0;
+    for (const PlacedGesture& g : tl.gestures) samples += g.samples.size();
+    return samples + 4 * tl.phases.size() + 16;
+}
+
 ProgramPause pause_record(const Timeline& tl, const Phase& ph, std::size_t command) {
     const Section& s = tl.sections[ph.section];
     return ProgramPause{command, s.pause, s.pen, s.layer, s.message};
@@ -347,23 +367,35 @@ Program compile(const Trajectory& input, const MachineProfile& m, OutputFormat f
 
 namespace {
 
-Program compile_impl(const Trajectory& input, Trajectory* release, const MachineProfile& m, OutputFormat format,
+/// `lay_out` gives the gestures placed (layout_placed of the input, which it may free): called once
+/// the format is known to suit the machine.
+Program compile_impl(const std::function<LayoutResult()>& lay_out, const MachineProfile& m, OutputFormat format,
                      const CompileOptions& o, ProgramReport* report, StageTimes* times);
 
 }  // namespace
 
 Program compile(Trajectory&& input, const MachineProfile& m, OutputFormat format, const CompileOptions& o, ProgramReport* report) {
-    return compile_impl(input, &input, m, format, o, report, nullptr);
+    auto lay_out = [&] {
+        LayoutResult placed = layout_placed(input, m, o.layout, o.clip);
+        std::vector<Sample>().swap(input.samples);  // the gestures hold the samples now
+        return placed;
+    };
+    return compile_impl(lay_out, m, format, o, report, nullptr);
+}
+
+Program compile(std::vector<Trajectory>&& runs, const MachineProfile& m, OutputFormat format, const CompileOptions& o,
+                ProgramReport* report) {
+    return compile_impl([&] { return layout_placed(std::move(runs), m, o.layout, o.clip); }, m, format, o, report, nullptr);
 }
 
 Program compile(const Trajectory& input, const MachineProfile& m, OutputFormat format, const CompileOptions& o,
                 ProgramReport* report, StageTimes* times) {
-    return compile_impl(input, nullptr, m, format, o, report, times);
+    return compile_impl([&] { return layout_placed(input, m, o.layout, o.clip); }, m, format, o, report, times);
 }
 
 namespace {
 
-Program compile_impl(const Trajectory& input, Trajectory* release, const MachineProfile& m, OutputFormat format,
+Program compile_impl(const std::function<LayoutResult()>& lay_out, const MachineProfile& m, OutputFormat format,
                      const CompileOptions& o, ProgramReport* report, StageTimes* times) {
     // CPU time of this thread: on a shared machine, wall time would count time spent preempted.
     auto cpu_now = [] {
@@ -379,7 +411,7 @@ Program compile_impl(const Trajectory& input, Trajectory* release, const Machine
     if (format == OutputFormat::ebb && m.dialect != Dialect::ebb)
         throw InputError("machine '" + m.name + "' speaks " + std::string(to_string(m.dialect)) +
                          "; --format ebb needs an EiBotBoard machine (dialect ebb)");
-    const detail::Timeline tl = detail::build_timeline(input, m, o, detail::timing_for(m, format), release);
+    detail::Timeline tl = detail::build_timeline(lay_out(), m, o, detail::timing_for(m, format));
     ProgramReport r;
     r.machine = m.name;
     r.time_scale = tl.scaling.k;
@@ -441,11 +473,8 @@ Program compile_impl(const Trajectory& input, Trajectory* release, const Machine
     return program;
 }
 
-}  // namespace
-
-MachineTimeline plan_timeline(const Trajectory& input, const MachineProfile& m, const CompileOptions& o, double rate_hz) {
-    if (!(rate_hz > 0.0)) throw InputError("sample rate must be > 0");
-    const detail::Timeline tl = detail::build_timeline(input, m, o, detail::timing_for(m, native_format(m)));
+MachineTimeline timeline_samples(LayoutResult placed, const MachineProfile& m, const CompileOptions& o, double rate_hz) {
+    const detail::Timeline tl = detail::build_timeline(std::move(placed), m, o, detail::timing_for(m, native_format(m)));
     MachineTimeline out;
     out.scaling = tl.scaling;
     const double end = tl.duration();
@@ -465,6 +494,18 @@ MachineTimeline plan_timeline(const Trajectory& input, const MachineProfile& m, 
         out.trajectory.samples.push_back(s);
     }
     return out;
+}
+
+}  // namespace
+
+MachineTimeline plan_timeline(const Trajectory& input, const MachineProfile& m, const CompileOptions& o, double rate_hz) {
+    if (!(rate_hz > 0.0)) throw InputError("sample rate must be > 0");
+    return timeline_samples(layout_placed(input, m, o.layout, o.clip), m, o, rate_hz);
+}
+
+MachineTimeline plan_timeline(std::vector<Trajectory>&& runs, const MachineProfile& m, const CompileOptions& o, double rate_hz) {
+    if (!(rate_hz > 0.0)) throw InputError("sample rate must be > 0");
+    return timeline_samples(layout_placed(std::move(runs), m, o.layout, o.clip), m, o, rate_hz);
 }
 
 }  // namespace ductus::motion

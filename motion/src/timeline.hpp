@@ -51,6 +51,7 @@ struct Timeline {
     Vec2 bbox_min, bbox_max;
     double pen_down_mm = 0.0;
     double pen_up_mm = 0.0;
+    std::size_t released_bytes = 0;       ///< samples freed by release_gesture since memory was last given back
     [[nodiscard]] double duration() const { return phases.empty() ? 0.0 : phases.back().start + phases.back().duration; }
 };
 
@@ -61,20 +62,29 @@ struct Timing {
     const GcodeSettings* dwells = nullptr;  ///< G-code: settle times and delays as the firmware runs them
 };
 Timing timing_for(const MachineProfile& m, OutputFormat f);
-/// `release`: the input may be freed once it is laid out (it is the same object as `input`).
-Timeline build_timeline(const Trajectory& input, const MachineProfile& m, const CompileOptions& o, Timing timing,
-                        Trajectory* release = nullptr);
+/// From the gestures as layout_placed left them (o.layout's placement done).
+Timeline build_timeline(LayoutResult placed, const MachineProfile& m, const CompileOptions& o, Timing timing);
 
 /// Position (and velocity) of a placed gesture at time t on its own clock; holds at the ends.
 Vec2 gesture_position(const PlacedGesture& g, double t, Vec2* velocity = nullptr);
 /// Position during a phase at local time t (0…duration).
 Vec2 phase_position(const Timeline& tl, const Phase& p, double t, Vec2* velocity = nullptr);
 
+/// Frees the samples of a gesture that has been emitted, giving freed memory back to the system now
+/// and then (the allocator would keep it, and the program being written needs about as much).
+void release_gesture(Timeline& tl, std::uint32_t gesture);
+/// Room for the program's commands, guessed from the samples (one command per sample is more than
+/// the emitters write): the command list grows in place instead of by copies, and reserved room
+/// that is never written costs no memory.
+std::size_t command_capacity_hint(const Timeline& tl);
+
 /// The pause record of a pause phase whose command is `command` in the program.
 ProgramPause pause_record(const Timeline& tl, const Phase& ph, std::size_t command);
 
-Program emit_gcode(const Timeline& tl, const MachineProfile& m, ProgramReport& report);
-Program emit_ebb(const Timeline& tl, const MachineProfile& m, ProgramReport& report);
+/// The G-code and EBB emitters free each gesture's samples once it is drawn (a big drawing's samples
+/// and its program are not held whole at once): the timeline is spent afterwards.
+Program emit_gcode(Timeline& tl, const MachineProfile& m, ProgramReport& report);
+Program emit_ebb(Timeline& tl, const MachineProfile& m, ProgramReport& report);
 Program emit_setpoints(const Timeline& tl, const MachineProfile& m, ProgramReport& report);
 
 }  // namespace ductus::motion::detail

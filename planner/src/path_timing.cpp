@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <numbers>
 #include <limits>
 #include <string>
@@ -227,9 +228,149 @@ void time_stroke_constant(const std::vector<Vec2>& pts, const PathTimingOptions&
     ++st.bells;
 }
 
-}  // namespace
+/// One stroke's samples, from `clock` on (which it advances to the stroke's end).
+void time_stroke(const std::vector<Vec2>& pts, const PathTimingOptions& o, const SpeedBell& bell, std::uint32_t segment,
+                 double& clock, Trajectory& out, PathTimingStats& st) {
+    std::vector<double> arc;
+    std::vector<double> times;
+    if (pts.size() == 1) {  // a dot: the pen comes down and lifts again
+        out.samples.push_back({clock, pts[0], true, {}, segment});
+        return;
+    }
+    if (o.profile == TimingProfile::constant) {
+        double length = 0.0;
+        for (std::size_t i = 1; i < pts.size(); ++i) length += distance(pts[i - 1], pts[i]);
+        if ((st.drawing_s + length / o.peak_speed) * o.rate_hz > kMaxSamples)
+            throw InputError("path timing: the drawing would last more than " + std::to_string(kMaxSamples / o.rate_hz) +
+                             " s pen down (a speed far too low for its size?)");
+        time_stroke_constant(pts, o, clock, segment, out, st);
+        clock = out.samples.back().t;
+        if (st.drawing_s * o.rate_hz > kMaxSamples)
+            throw InputError("path timing: the drawing would last " + std::to_string(st.drawing_s) + " s pen down, more than " +
+                             std::to_string(kMaxSamples) + " samples");
+        return;
+    }
+    arc.assign(pts.size(), 0.0);
+    for (std::size_t i = 1; i < pts.size(); ++i) arc[i] = arc[i - 1] + distance(pts[i - 1], pts[i]);
+    // Speed limit at each vertex, and the corners where the pen comes to rest.
+    std::vector<double> vertex_speed(pts.size(), 0.0);
+    std::vector<std::size_t> keys{0};
+    for (std::size_t i = 1; i + 1 < pts.size(); ++i) {
+        const double v = junction_speed(unit(pts[i] - pts[i - 1]), unit(pts[i + 1] - pts[i]), o.acceleration, o.junction_deviation);
+        vertex_speed[i] = v;
+        if (v < o.corner_speed_ratio * o.peak_speed) keys.push_back(i);
+    }
+    keys.push_back(pts.size() - 1);
+    // The bell's duration D over [i0, i1]: speed ∝ 1/D, acceleration ∝ 1/D², jerk ∝ 1/D³; and
+    // slow enough that it passes each vertex within that vertex's junction speed.
+    auto limits_duration = [&](std::size_t i0, std::size_t i1) {
+        const double len = arc[i1] - arc[i0];
+        double dur = std::max({o.min_bell_s, len * bell.peak_speed() / o.peak_speed,
+                               std::sqrt(len * bell.peak_acceleration() / o.acceleration)});
+        if (o.jerk > 0.0) dur = std::max(dur, std::cbrt(len * bell.peak_jerk() / o.jerk));
+        return dur;
+    };
+    // A long piece with one tight vertex inside would crawl all the way at the speed that vertex
+    // allows: split it there (the pen rests at that vertex, with a full bell on each side) when
+    // that is quicker, and so on down. Each piece is then one bell, as before.
+    std::vector<std::pair<std::size_t, double>> pieces;  // (end vertex, duration), from the start vertex
+    {
+        std::vector<std::size_t> work(keys.rbegin(), keys.rend() - 1);  // piece ends, last first
+        std::size_t from = 0;
+        while (!work.empty()) {
+            const std::size_t to = work.back();
+            const double len = arc[to] - arc[from];
+            const double base = limits_duration(from, to);
+            double need = base;
+            std::size_t binding = to;
+            for (std::size_t i = from + 1; i < to; ++i) {
+                if (!std::isfinite(vertex_speed[i])) continue;
+                const double d = len * bell.speed(bell.time_at((arc[i] - arc[from]) / len)) / vertex_speed[i];
+                if (d > need) {
+                    need = d;
+                    binding = i;
+                }
+            }
+            // Split only where both halves are quicker together (each at its own limits, at least).
+            if (binding != to && limits_duration(from, binding) + limits_duration(binding, to) < need) {
+                work.push_back(binding);
+                continue;
+            }
+            pieces.emplace_back(to, need);
+            from = to;
+            work.pop_back();
+        }
+    }
+    // The pieces' bells overlap where the vertex between them allows (their speeds add, as ΣΛ
+    // strokes do): the pen flows through a mild corner at up to its junction speed instead of
+    // resting there; at a sharp corner the overlap shrinks to nothing and the pen rests.
+    BellChain chain(bell);
+    for (std::size_t k = 0; k < pieces.size(); ++k) {
+        const std::size_t i0 = k == 0 ? 0 : pieces[k - 1].first;
+        chain.add(arc[i0], arc[pieces[k].first] - arc[i0], pieces[k].second);
+        if (k > 0) {
+            const double overlap = chain.overlap_for(k, vertex_speed[i0], o.peak_speed);
+            if (overlap <= 0.0) ++st.corners;
+            chain.set_overlap(k, overlap);
+        }
+    }
+    st.bells += pieces.size();
+    const double dur = chain.end();
+    st.drawing_s += dur;
+    if (st.drawing_s * o.rate_hz > kMaxSamples)
+        throw InputError("path timing: the drawing would last " + std::to_string(st.drawing_s) + " s pen down at " +
+                         std::to_string(o.rate_hz) + " Hz, more than " + std::to_string(kMaxSamples) +
+                         " samples (a peak speed far too low for its size?)");
+    // Sample times: the rate grid and every vertex at its own time.
+    double shortest = dur;
+    for (const auto& piece : pieces) shortest = std::min(shortest, piece.second);
+    const double rate = std::clamp(o.samples_per_bell / shortest, std::min(o.min_rate_hz, o.rate_hz), o.rate_hz);
+    times.clear();
+    const auto n = static_cast<std::size_t>(std::floor(dur * rate));
+    for (std::size_t j = 0; j <= n; ++j) times.push_back(static_cast<double>(j) / rate);
+    std::vector<double> vertex_time(pts.size(), 0.0);
+    vertex_time.back() = dur;
+    for (std::size_t i = 1; i + 1 < pts.size(); ++i) vertex_time[i] = chain.time_of(arc[i], vertex_time[i - 1]);
+    std::size_t seg = 0;  // the path segment [seg, seg + 1] holding the current arc length
+    auto emit = [&](double tau, const Vec2* exact) {
+        double speed = 0.0;
+        const double sa = chain.arc_at(tau, &speed);
+        while (seg + 2 < pts.size() && arc[seg + 1] <= sa) ++seg;
+        Vec2 p;
+        if (exact) {
+            p = *exact;
+        } else {
+            const double span = arc[seg + 1] - arc[seg];
+            const double f = span > 0.0 ? std::clamp((sa - arc[seg]) / span, 0.0, 1.0) : 0.0;
+            p = pts[seg] + f * (pts[seg + 1] - pts[seg]);
+        }
+        const Vec2 v = speed * unit(pts[seg + 1] - pts[seg]);
+        if (!out.samples.empty() && out.samples.back().segment == segment && clock + tau <= out.samples.back().t) return;
+        out.samples.push_back({clock + tau, p, true, v, segment});
+    };
+    emit(0.0, &pts[0]);
+    std::size_t vi = 1;
+    for (std::size_t j = 1; j < times.size(); ++j) {
+        while (vi + 1 < pts.size() && vertex_time[vi] <= times[j]) {
+            emit(vertex_time[vi], &pts[vi]);  // a grid time equal to it is skipped
+            ++vi;
+        }
+        emit(times[j], nullptr);
+    }
+    while (vi + 1 < pts.size()) {
+        emit(vertex_time[vi], &pts[vi]);
+        ++vi;
+    }
+    // The end of the stroke exactly at its last point.
+    if (out.samples.back().t < clock + dur) out.samples.push_back({clock + dur, pts.back(), true, {}, segment});
+    else out.samples.back().position = pts.back();
+    clock += dur;
+}
 
-Trajectory time_path(const Trace& trace, const PathTimingOptions& o, PathTimingStats* stats) {
+/// time_path's work: samples appended to `out`, and `stroke_done(out)` (when given) after each
+/// stroke that drew something, which may take the samples away.
+void time_strokes(const Trace& trace, const PathTimingOptions& o, PathTimingStats* stats, Trajectory& out,
+                  const std::function<void(Trajectory&)>& stroke_done) {
     require_positive(o.peak_speed, "peak speed");
     require_positive(o.acceleration, "acceleration");
     require_positive(o.junction_deviation, "junction deviation");
@@ -241,11 +382,8 @@ Trajectory time_path(const Trace& trace, const PathTimingOptions& o, PathTimingS
         throw InputError("path timing: corner speed ratio must lie in 0…1");
     const SpeedBell bell(o.asymmetry);
     PathTimingStats st;
-    Trajectory out;
     double clock = 0.0;
     std::vector<Vec2> pts;
-    std::vector<double> arc;
-    std::vector<double> times;
     for (std::size_t si = 0; si < trace.strokes.size(); ++si) {
         const auto segment = static_cast<std::uint32_t>(si);
         pts.clear();
@@ -254,141 +392,28 @@ Trajectory time_path(const Trace& trace, const PathTimingOptions& o, PathTimingS
         if (pts.empty()) continue;
         ++st.strokes;
         if (si > 0 || !out.samples.empty()) clock += o.pen_up_gap_s;
-        if (pts.size() == 1) {  // a dot: the pen comes down and lifts again
-            out.samples.push_back({clock, pts[0], true, {}, segment});
-            continue;
-        }
-        if (o.profile == TimingProfile::constant) {
-            double length = 0.0;
-            for (std::size_t i = 1; i < pts.size(); ++i) length += distance(pts[i - 1], pts[i]);
-            if ((st.drawing_s + length / o.peak_speed) * o.rate_hz > kMaxSamples)
-                throw InputError("path timing: the drawing would last more than " + std::to_string(kMaxSamples / o.rate_hz) +
-                                 " s pen down (a speed far too low for its size?)");
-            time_stroke_constant(pts, o, clock, segment, out, st);
-            clock = out.samples.back().t;
-            if (st.drawing_s * o.rate_hz > kMaxSamples)
-                throw InputError("path timing: the drawing would last " + std::to_string(st.drawing_s) + " s pen down, more than " +
-                                 std::to_string(kMaxSamples) + " samples");
-            continue;
-        }
-        arc.assign(pts.size(), 0.0);
-        for (std::size_t i = 1; i < pts.size(); ++i) arc[i] = arc[i - 1] + distance(pts[i - 1], pts[i]);
-        // Speed limit at each vertex, and the corners where the pen comes to rest.
-        std::vector<double> vertex_speed(pts.size(), 0.0);
-        std::vector<std::size_t> keys{0};
-        for (std::size_t i = 1; i + 1 < pts.size(); ++i) {
-            const double v = junction_speed(unit(pts[i] - pts[i - 1]), unit(pts[i + 1] - pts[i]), o.acceleration, o.junction_deviation);
-            vertex_speed[i] = v;
-            if (v < o.corner_speed_ratio * o.peak_speed) keys.push_back(i);
-        }
-        keys.push_back(pts.size() - 1);
-        // The bell's duration D over [i0, i1]: speed ∝ 1/D, acceleration ∝ 1/D², jerk ∝ 1/D³; and
-        // slow enough that it passes each vertex within that vertex's junction speed.
-        auto limits_duration = [&](std::size_t i0, std::size_t i1) {
-            const double len = arc[i1] - arc[i0];
-            double dur = std::max({o.min_bell_s, len * bell.peak_speed() / o.peak_speed,
-                                   std::sqrt(len * bell.peak_acceleration() / o.acceleration)});
-            if (o.jerk > 0.0) dur = std::max(dur, std::cbrt(len * bell.peak_jerk() / o.jerk));
-            return dur;
-        };
-        // A long piece with one tight vertex inside would crawl all the way at the speed that vertex
-        // allows: split it there (the pen rests at that vertex, with a full bell on each side) when
-        // that is quicker, and so on down. Each piece is then one bell, as before.
-        std::vector<std::pair<std::size_t, double>> pieces;  // (end vertex, duration), from the start vertex
-        {
-            std::vector<std::size_t> work(keys.rbegin(), keys.rend() - 1);  // piece ends, last first
-            std::size_t from = 0;
-            while (!work.empty()) {
-                const std::size_t to = work.back();
-                const double len = arc[to] - arc[from];
-                const double base = limits_duration(from, to);
-                double need = base;
-                std::size_t binding = to;
-                for (std::size_t i = from + 1; i < to; ++i) {
-                    if (!std::isfinite(vertex_speed[i])) continue;
-                    const double d = len * bell.speed(bell.time_at((arc[i] - arc[from]) / len)) / vertex_speed[i];
-                    if (d > need) {
-                        need = d;
-                        binding = i;
-                    }
-                }
-                // Split only where both halves are quicker together (each at its own limits, at least).
-                if (binding != to && limits_duration(from, binding) + limits_duration(binding, to) < need) {
-                    work.push_back(binding);
-                    continue;
-                }
-                pieces.emplace_back(to, need);
-                from = to;
-                work.pop_back();
-            }
-        }
-        // The pieces' bells overlap where the vertex between them allows (their speeds add, as ΣΛ
-        // strokes do): the pen flows through a mild corner at up to its junction speed instead of
-        // resting there; at a sharp corner the overlap shrinks to nothing and the pen rests.
-        BellChain chain(bell);
-        for (std::size_t k = 0; k < pieces.size(); ++k) {
-            const std::size_t i0 = k == 0 ? 0 : pieces[k - 1].first;
-            chain.add(arc[i0], arc[pieces[k].first] - arc[i0], pieces[k].second);
-            if (k > 0) {
-                const double overlap = chain.overlap_for(k, vertex_speed[i0], o.peak_speed);
-                if (overlap <= 0.0) ++st.corners;
-                chain.set_overlap(k, overlap);
-            }
-        }
-        st.bells += pieces.size();
-        const double dur = chain.end();
-        st.drawing_s += dur;
-        if (st.drawing_s * o.rate_hz > kMaxSamples)
-            throw InputError("path timing: the drawing would last " + std::to_string(st.drawing_s) + " s pen down at " +
-                             std::to_string(o.rate_hz) + " Hz, more than " + std::to_string(kMaxSamples) +
-                             " samples (a peak speed far too low for its size?)");
-        // Sample times: the rate grid and every vertex at its own time.
-        double shortest = dur;
-        for (const auto& piece : pieces) shortest = std::min(shortest, piece.second);
-        const double rate = std::clamp(o.samples_per_bell / shortest, std::min(o.min_rate_hz, o.rate_hz), o.rate_hz);
-        times.clear();
-        const auto n = static_cast<std::size_t>(std::floor(dur * rate));
-        for (std::size_t j = 0; j <= n; ++j) times.push_back(static_cast<double>(j) / rate);
-        std::vector<double> vertex_time(pts.size(), 0.0);
-        vertex_time.back() = dur;
-        for (std::size_t i = 1; i + 1 < pts.size(); ++i) vertex_time[i] = chain.time_of(arc[i], vertex_time[i - 1]);
-        std::size_t seg = 0;  // the path segment [seg, seg + 1] holding the current arc length
-        auto emit = [&](double tau, const Vec2* exact) {
-            double speed = 0.0;
-            const double sa = chain.arc_at(tau, &speed);
-            while (seg + 2 < pts.size() && arc[seg + 1] <= sa) ++seg;
-            Vec2 p;
-            if (exact) {
-                p = *exact;
-            } else {
-                const double span = arc[seg + 1] - arc[seg];
-                const double f = span > 0.0 ? std::clamp((sa - arc[seg]) / span, 0.0, 1.0) : 0.0;
-                p = pts[seg] + f * (pts[seg + 1] - pts[seg]);
-            }
-            const Vec2 v = speed * unit(pts[seg + 1] - pts[seg]);
-            if (!out.samples.empty() && out.samples.back().segment == segment && clock + tau <= out.samples.back().t) return;
-            out.samples.push_back({clock + tau, p, true, v, segment});
-        };
-        emit(0.0, &pts[0]);
-        std::size_t vi = 1;
-        for (std::size_t j = 1; j < times.size(); ++j) {
-            while (vi + 1 < pts.size() && vertex_time[vi] <= times[j]) {
-                emit(vertex_time[vi], &pts[vi]);  // a grid time equal to it is skipped
-                ++vi;
-            }
-            emit(times[j], nullptr);
-        }
-        while (vi + 1 < pts.size()) {
-            emit(vertex_time[vi], &pts[vi]);
-            ++vi;
-        }
-        // The end of the stroke exactly at its last point.
-        if (out.samples.back().t < clock + dur) out.samples.push_back({clock + dur, pts.back(), true, {}, segment});
-        else out.samples.back().position = pts.back();
-        clock += dur;
+        time_stroke(pts, o, bell, segment, clock, out, st);
+        if (stroke_done) stroke_done(out);
     }
     if (stats) *stats = st;
+}
+
+}  // namespace
+
+Trajectory time_path(const Trace& trace, const PathTimingOptions& o, PathTimingStats* stats) {
+    Trajectory out;
+    time_strokes(trace, o, stats, out, {});
     return out;
+}
+
+std::vector<Trajectory> time_path_runs(const Trace& trace, const PathTimingOptions& o, PathTimingStats* stats) {
+    std::vector<Trajectory> runs;
+    Trajectory scratch;
+    time_strokes(trace, o, stats, scratch, [&](Trajectory& stroke) {
+        runs.push_back(Trajectory{std::vector<Sample>(stroke.samples.begin(), stroke.samples.end())});  // exactly sized
+        stroke.samples.clear();
+    });
+    return runs;
 }
 
 }  // namespace ductus

@@ -130,3 +130,33 @@ TEST_CASE("time_path refuses nonsense options and draws dots", "[path_timing]") 
     REQUIRE(dot.samples.size() == 1);
     CHECK(dot.samples[0].position == Vec2{5, 5});
 }
+
+TEST_CASE("time_path_runs gives time_path's samples, one exactly sized run per stroke that draws", "[path_timing]") {
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<double> coord(0.0, 80.0);
+    for (int trial = 0; trial < 10; ++trial) {
+        std::vector<std::vector<Vec2>> lines(4);
+        for (std::size_t k = 0; k < lines.size(); ++k)
+            for (int i = 0; i < (k == 2 ? 1 : 3 + trial % 7); ++i) lines[k].push_back({coord(rng), coord(rng)});  // stroke 2: a dot
+        PathTimingOptions o;
+        o.peak_speed = 50.0;
+        o.acceleration = 600.0;
+        o.profile = trial % 3 == 0 ? TimingProfile::constant : TimingProfile::bell;
+        Trace trace = polyline_trace(lines);
+        trace.strokes.insert(trace.strokes.begin() + 1, TraceStroke{});  // draws nothing: no run
+        PathTimingStats whole_stats, runs_stats;
+        const Trajectory whole = time_path(trace, o, &whole_stats);
+        const std::vector<Trajectory> runs = time_path_runs(trace, o, &runs_stats);
+        REQUIRE(runs.size() == 4);
+        std::vector<Sample> joined;
+        for (const Trajectory& r : runs) {
+            REQUIRE(!r.samples.empty());
+            CHECK(r.samples.capacity() == r.samples.size());
+            for (const Sample& s : r.samples) CHECK(s.segment == r.samples.front().segment);
+            joined.insert(joined.end(), r.samples.begin(), r.samples.end());
+        }
+        CHECK(joined == whole.samples);
+        CHECK(runs_stats.drawing_s == whole_stats.drawing_s);
+        CHECK(runs_stats.bells == whole_stats.bells);
+    }
+}

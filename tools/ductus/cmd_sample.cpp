@@ -42,8 +42,8 @@ void run_sample(const SampleOptions& o) {
     } else {
         const motion::MachineProfile m = motion::load_machine(o.machine);
         // The plan is sampled densely for planning, then the timeline at --rate on the program clock.
-        const PreparedInput input = prepare_input(o.input, m, o.layout, o.geometry, std::max(o.rate, 1000.0));
-        const motion::MachineTimeline timeline = motion::plan_timeline(input.trajectory, m, input.options, o.rate);
+        PreparedInput input = prepare_input(o.input, m, o.layout, o.geometry, std::max(o.rate, 1000.0));
+        const motion::MachineTimeline timeline = motion::plan_timeline(std::move(input.runs), m, input.options, o.rate);
         trajectory = timeline.trajectory;
         time_scale = timeline.scaling.k;
     }

@@ -230,8 +230,8 @@ PreparedInput prepare_input(const std::string& path, const motion::MachineProfil
     const std::string text = read_input(path);
     const std::string source = path == "-" ? "<stdin>" : path;
     if (path != "-" && extension_of(path) == "csv" && text.rfind("t,x,y,pen", 0) == 0) {
-        in.trajectory = trajectory_from_csv(text, path);
-        in.reference = trajectory_polylines(in.trajectory);
+        in.runs.push_back(trajectory_from_csv(text, path));
+        in.reference = trajectory_polylines(in.runs.front());
         in.geometry = "timed";
         in.options = layout.options();
         in.options.layout.slack_mm = geometry.tolerance;
@@ -241,7 +241,7 @@ PreparedInput prepare_input(const std::string& path, const motion::MachineProfil
     if (format == DrawingFormat::PlanJson) {
         if (geometry.geometry == "exact") throw InputError(source + ": --geometry exact needs a drawing; a plan is ΣΛ strokes already");
         const Plan plan = parse_plan(text, source);
-        in.trajectory = sample_plan(plan, rate_hz);
+        in.runs.push_back(sample_plan(plan, rate_hz));
         // The plan's own path is its continuous ΣΛ curve: sampled ten times finer as the reference.
         in.reference = trajectory_polylines(sample_plan(plan, std::max(10.0 * rate_hz, 10000.0)));
         in.geometry = "sigma";
@@ -325,6 +325,7 @@ PreparedInput prepare_input(const std::string& path, const motion::MachineProfil
     std::uint32_t segment_base = 0;
     std::size_t runs = 0;  // pen-down runs appended so far: where each section starts
     double t_base = 0.0;
+    double t_end = 0.0;  // the last sample's time so far
     std::vector<Trace> parts = split_layers(trace);
     std::vector<motion::Section> placed_sections;
     for (std::size_t li = 0; li < parts.size(); ++li) {
@@ -338,7 +339,7 @@ PreparedInput prepare_input(const std::string& path, const motion::MachineProfil
         before.pen_downs += part.strokes.size();
         before.pen_up_mm += travel_length(part, at_before) * scale;
         at_before = part.strokes.empty() ? at_before : part.strokes.back().points.back().position;
-        Trajectory timed;
+        std::vector<Trajectory> timed;
         if (exact) {
             PathOptimiseStats st;
             if (geometry.no_join) {
@@ -365,35 +366,33 @@ PreparedInput prepare_input(const std::string& path, const motion::MachineProfil
             const motion::Pen& pen = pens.pens[section.pen];
             if (pen.speed_mm_s && geometry.speed <= 0.0) t.peak_speed = *pen.speed_mm_s / scale;
             if (const auto& pct = layers[li].speed_percent; pct && geometry.speed <= 0.0) t.peak_speed = machine_speed / 0.8 * *pct / 100.0 / scale;
-            timed = time_path(part, t);
+            timed = time_path_runs(part, t);  // one run per stroke: the samples are never copied
         } else {
-            timed = sample_plan(reconstruct(part, ro_sigma).plan, rate_hz);
+            timed.push_back(sample_plan(reconstruct(part, ro_sigma).plan, rate_hz));
         }
         if (!part.strokes.empty()) at = part.strokes.back().points.back().position;
         section.first_gesture = static_cast<std::uint32_t>(runs);
-        runs += motion::pen_down_runs(timed);
         placed_sections.push_back(std::move(section));
         std::uint32_t top = 0;
-        for (const Sample& s : timed.samples) top = std::max(top, s.segment + segment_base);
-        if (in.trajectory.samples.empty() && segment_base == 0 && t_base == 0.0) {
-            in.trajectory = std::move(timed);  // the first layer: no copy
-        } else {
-            in.trajectory.samples.reserve(in.trajectory.samples.size() + timed.samples.size());
-            for (Sample s : timed.samples) {
+        for (Trajectory& run : timed) {
+            runs += motion::pen_down_runs(run);
+            for (Sample& s : run.samples) {
                 s.segment += segment_base;
                 s.t += t_base;
-                in.trajectory.samples.push_back(s);
+                top = std::max(top, s.segment);
             }
+            if (!run.samples.empty()) t_end = run.samples.back().t;
+            in.runs.push_back(std::move(run));
         }
         segment_base = top + 1;
-        t_base = in.trajectory.end_time() + 1.0;
+        t_base = t_end + 1.0;
     }
     before.pen_up_mm += distance(at_before, home) * scale;
     const int copies = geometry.paths.copies;
     if (copies < 1 || copies > 1000) throw InputError("--copies must be 1…1000");
     if (copies > 1) {
         // The whole drawing again on a new sheet: a pause (or --copy-delay) before each copy.
-        const std::size_t samples = in.trajectory.samples.size();
+        const std::size_t originals = in.runs.size();
         const std::size_t per_copy = placed_sections.size();
         const motion::Pen& first_pen = pens.pens[placed_sections.front().pen];
         for (int c = 1; c < copies; ++c) {
@@ -407,11 +406,13 @@ PreparedInput prepare_input(const std::string& path, const motion::MachineProfil
                 }
                 placed_sections.push_back(std::move(s));
             }
-            for (std::size_t i = 0; i < samples; ++i) {
-                Sample s = in.trajectory.samples[i];
-                s.segment += segment_base * static_cast<std::uint32_t>(c);
-                s.t += t_base * c;
-                in.trajectory.samples.push_back(s);
+            for (std::size_t i = 0; i < originals; ++i) {
+                Trajectory copy = in.runs[i];
+                for (Sample& s : copy.samples) {
+                    s.segment += segment_base * static_cast<std::uint32_t>(c);
+                    s.t += t_base * c;
+                }
+                in.runs.push_back(std::move(copy));
             }
         }
         before.pen_downs *= static_cast<std::size_t>(copies);
@@ -468,7 +469,7 @@ CompiledInput compile_input(const std::string& path, const motion::MachineProfil
     PreparedInput in = prepare_input(path, m, layout, geometry, rate_hz, progress);
     CompiledInput out;
     if (progress) progress(0.5, "program");
-    out.program = motion::compile(std::move(in.trajectory), m, format, in.options, &out.report);
+    out.program = motion::compile(std::move(in.runs), m, format, in.options, &out.report);
     if (progress) progress(0.85, "checking against the input");
     motion::ProgramReport& r = out.report;
     r.geometry = in.geometry;

@@ -76,7 +76,9 @@ void add_geometry_flags(CLI::App* cmd, GeometryFlags& flags);
 /// An input made ready for a machine: its trajectory in drawing units, the options that place it,
 /// and the drawing it must stay faithful to.
 struct PreparedInput {
-    Trajectory trajectory;
+    /// The drawing in drawing order: one trajectory per pen-down run where the path was timed here,
+    /// else a whole trajectory (a ΣΛ plan's samples, a trajectory CSV) that layout splits.
+    std::vector<Trajectory> runs;
     motion::CompileOptions options;
     std::vector<motion::Polyline> reference;  ///< the input's own path, drawing units
     std::string geometry;                     ///< exact | sigma | timed (a trajectory CSV)

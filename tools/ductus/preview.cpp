@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <utility>
 
 namespace ductus::cli {
 namespace {
@@ -120,9 +121,9 @@ Preview plan_preview(const Plan& plan, const Trajectory& trajectory, std::string
 
 namespace {
 
-/// The same picture with y negated: machines whose y runs down the page are drawn as seen from the front.
-Preview mirrored_y(const Preview& in) {
-    Preview p = in;
+/// The same picture with y negated, in place: machines whose y runs down the page are drawn as seen
+/// from the front.
+void mirror_y(Preview& p) {
     p.y_down = false;
     auto flip = [](Vec2 v) { return Vec2{v.x, -v.y}; };
     for (auto& layer : p.paths)
@@ -136,13 +137,21 @@ Preview mirrored_y(const Preview& in) {
     for (auto& layer : p.points)
         for (Vec2& q : layer.points) q = flip(q);
     if (p.frame) p.frame = Box{flip(Vec2{p.frame->min.x, p.frame->max.y}), flip(Vec2{p.frame->max.x, p.frame->min.y})};
-    return p;
 }
 
 }  // namespace
 
+std::string render_svg(Preview&& preview) {
+    if (preview.y_down) mirror_y(preview);
+    return render_svg(std::as_const(preview));
+}
+
 std::string render_svg(const Preview& input) {
-    if (input.y_down) return render_svg(mirrored_y(input));
+    if (input.y_down) {
+        Preview mirrored = input;
+        mirror_y(mirrored);
+        return render_svg(std::as_const(mirrored));
+    }
     const Preview& preview = input;
     constexpr double width = 900.0;
     constexpr double margin = 20.0;

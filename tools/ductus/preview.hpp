@@ -53,6 +53,8 @@ struct Preview {
 };
 
 std::string render_svg(const Preview& preview);
+/// The same for a preview that is no longer needed: a y-down preview is mirrored in place, not copied.
+std::string render_svg(Preview&& preview);
 
 /// Pen-down polylines of a trajectory, split at segment changes and pen lifts.
 std::vector<std::vector<Vec2>> pen_down_polylines(const Trajectory& trajectory);

@@ -62,6 +62,10 @@ struct LayoutResult {
 /// layout() with the placement it used; `clip` lets a drawing that does not fit through (the
 /// envelope guard then drops what lies outside) instead of refusing it.
 LayoutResult layout_placed(const Trajectory& input, const MachineProfile& m, const LayoutOptions& o, bool clip = false);
+/// The same for a drawing already split into gestures, in drawing order (planner's time_path_runs):
+/// each trajectory that is one pen-down run becomes a gesture with its own samples, moved, not copied;
+/// any other is split as above.
+LayoutResult layout_placed(std::vector<Trajectory>&& runs, const MachineProfile& m, const LayoutOptions& o, bool clip = false);
 
 /// The envelope guard: throws InputError naming gesture, time and position of the first sample
 /// outside the work area or out of reach. Samples within `slack_mm` outside the work area are moved
@@ -94,6 +98,11 @@ Program compile(const Trajectory& input, const MachineProfile& m, OutputFormat f
 Program compile(Trajectory&& input, const MachineProfile& m, OutputFormat format, const CompileOptions& o,
                 ProgramReport* report = nullptr);
 
+/// The same for a drawing already split into gestures (layout_placed above): a big drawing's samples
+/// are held once, from path timing to the emitter.
+Program compile(std::vector<Trajectory>&& runs, const MachineProfile& m, OutputFormat format, const CompileOptions& o,
+                ProgramReport* report = nullptr);
+
 /// CPU time (this thread) of compile()'s two halves, for `ductus bench motion`.
 struct StageTimes {
     double prepare_s = 0.0;  ///< layout, guard, ordering, IK, time scaling, timeline
@@ -104,6 +113,8 @@ Program compile(const Trajectory& input, const MachineProfile& m, OutputFormat f
 
 /// The planned machine-time trajectory (same layout, guard, order and scaling as compile()).
 MachineTimeline plan_timeline(const Trajectory& input, const MachineProfile& m, const CompileOptions& o,
+                              double rate_hz);
+MachineTimeline plan_timeline(std::vector<Trajectory>&& runs, const MachineProfile& m, const CompileOptions& o,
                               double rate_hz);
 
 OutputFormat parse_format(std::string_view s);   ///< InputError for anything but gcode|ebb|setpoints

@@ -17,7 +17,7 @@
 
 namespace ductus::motion {
 
-enum class CommandKind {
+enum class CommandKind : std::uint8_t {
     setup,     ///< header: units, modes, motor enable, pen configuration (duration 0 unless stated)
     pen_up,    ///< lift, including its settle dwell
     pen_down,  ///< lower, including its settle dwell
@@ -29,17 +29,18 @@ enum class CommandKind {
 };
 
 struct Command {
-    CommandKind kind = CommandKind::setup;
     double start_s = 0.0;     ///< planned start on the program clock
     double duration_s = 0.0;  ///< planned duration; the next command starts at start_s + duration_s
     /// G-code line (no newline) or EBB command (no CR). Empty for set-points: see joints/pen_down.
     std::string text;
     Vec2 end;                  ///< machine x, y (mm) at the end of the command
-    bool pen_down = false;     ///< pen state at the end of the command
     std::array<double, 2> joints{};        ///< actuator positions at the end (set-points; also filled elsewhere)
     std::array<std::int64_t, 2> steps{};   ///< EBB: signed steps of this move per motor (0 otherwise)
     double feed_mm_min = 0.0;  ///< G1/G0: the F the command runs at (0 otherwise)
     std::uint32_t gesture = 0; ///< index of the gesture (after ordering) this command belongs to
+    // Small fields last: a big drawing holds millions of commands.
+    CommandKind kind = CommandKind::setup;
+    bool pen_down = false;     ///< pen state at the end of the command
 };
 
 struct Program {

@@ -32,7 +32,7 @@ struct PathTimingOptions {
     /// Adaptive sampling: each stroke is sampled at samples_per_bell over its shortest bell, between
     /// min_rate_hz and rate_hz, so that long slow drawings do not take memory by the hour (the
     /// machine's emitters interpolate between samples; vertices are always exact samples).
-    double samples_per_bell = 20.0;
+    double samples_per_bell = 10.0;
     double min_rate_hz = 100.0;
     double min_bell_s = 0.01;         ///< shortest bell
     double pen_up_gap_s = 0.1;        ///< time between strokes on the trajectory's clock
@@ -50,6 +50,10 @@ struct PathTimingStats {
 /// vertex of the input at its own time, and samples at rate_hz between. Velocities are the bells'
 /// speeds along the path. InputError for options that are not positive and finite.
 Trajectory time_path(const Trace& trace, const PathTimingOptions& options, PathTimingStats* stats = nullptr);
+
+/// The same samples, one trajectory per stroke that draws (a pen-down run each, exactly sized): a
+/// big drawing is never held in one growing buffer, and motion::compile takes the runs as they are.
+std::vector<Trajectory> time_path_runs(const Trace& trace, const PathTimingOptions& options, PathTimingStats* stats = nullptr);
 
 /// The normalised bell on [0, 1]: the lognormal of the given Ac over its ±3σ window, minus the
 /// straight line through its end values (so it starts and ends at rest), scaled to unit area.
