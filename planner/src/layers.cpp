@@ -202,18 +202,24 @@ Trace select_layers(const Trace& trace, const std::vector<std::string>& wanted, 
 }
 
 std::vector<Trace> split_layers(const Trace& trace) {
+    Trace copy = trace;
+    return split_layers(std::move(copy));
+}
+
+std::vector<Trace> split_layers(Trace&& trace) {
     const std::size_t n = std::max<std::size_t>(trace.layers.size(), 1);
     std::vector<Trace> out(n);
     for (std::size_t k = 0; k < n; ++k) out[k].layers.push_back(k < trace.layers.size() ? trace.layers[k] : LayerInfo{});
-    for (const TraceStroke& s : trace.strokes) {
+    for (TraceStroke& s : trace.strokes) {
         Trace& t = out[std::min<std::size_t>(s.layer, n - 1)];
-        t.strokes.push_back(s);
+        t.strokes.push_back(std::move(s));
         t.strokes.back().layer = 0;
     }
+    std::vector<TraceStroke>().swap(trace.strokes);
     std::erase_if(out, [](const Trace& t) { return t.strokes.empty(); });
     if (!out.empty()) {
         out.front().page = trace.page;
-        out.front().warnings = trace.warnings;
+        out.front().warnings = std::move(trace.warnings);
     }
     return out;
 }

@@ -263,10 +263,12 @@ PreparedInput prepare_input(const std::string& path, const motion::MachineProfil
     in.options.layout.slack_mm = geometry.tolerance;
     // Speeds and tolerances are in plotted millimetres: find the placement's scale first, from the
     // whole drawing, so that a selection of layers keeps its place on the page.
-    std::vector<Vec2> points;
-    for (const TraceStroke& s : whole.strokes)
-        for (const TracePoint& p : s.points) points.push_back(p.position);
-    const auto bounds = motion::rotated_bounds(points, in.options.layout.rotation_deg);
+    const auto bounds = [&] {
+        std::vector<Vec2> points;
+        for (const TraceStroke& s : whole.strokes)
+            for (const TracePoint& p : s.points) points.push_back(p.position);
+        return motion::rotated_bounds(points, in.options.layout.rotation_deg);
+    }();
     double scale = 1.0;
     motion::Placement placement;
     if (bounds) {
@@ -280,9 +282,10 @@ PreparedInput prepare_input(const std::string& path, const motion::MachineProfil
         whole = read_drawing(text, source, format, ro);
     }
     const LayerOrder order = parse_layer_order(geometry.paths.layer_order);
-    const Trace trace = select_layers(whole, geometry.paths.layers, order, source);
+    Trace trace = select_layers(whole, geometry.paths.layers, order, source);
     in.reference = trace_polylines(trace);
     layer_notes(whole, trace, ro.group_by, in.notes);
+    whole = Trace{};  // the selection is all that is drawn
 
     // Pens: the --pens file, else the machine's table; layers without one get a pen of their colour.
     const std::vector<motion::Pen> table = geometry.paths.pens.empty() ? m.pen_change.pens : motion::read_pen_file(geometry.paths.pens);
@@ -326,7 +329,7 @@ PreparedInput prepare_input(const std::string& path, const motion::MachineProfil
     std::size_t runs = 0;  // pen-down runs appended so far: where each section starts
     double t_base = 0.0;
     double t_end = 0.0;  // the last sample's time so far
-    std::vector<Trace> parts = split_layers(trace);
+    std::vector<Trace> parts = split_layers(std::move(trace));
     std::vector<motion::Section> placed_sections;
     for (std::size_t li = 0; li < parts.size(); ++li) {
         report(0.1 + 0.4 * static_cast<double>(li) / static_cast<double>(parts.size()), exact ? "paths and timing" : "ΣΛ reconstruction");
@@ -371,6 +374,7 @@ PreparedInput prepare_input(const std::string& path, const motion::MachineProfil
             timed.push_back(sample_plan(reconstruct(part, ro_sigma).plan, rate_hz));
         }
         if (!part.strokes.empty()) at = part.strokes.back().points.back().position;
+        part = Trace{};  // timed: its samples are all that is needed now
         section.first_gesture = static_cast<std::uint32_t>(runs);
         placed_sections.push_back(std::move(section));
         std::uint32_t top = 0;
@@ -547,6 +551,9 @@ Preview program_preview(const motion::Program& program, const motion::MachinePro
     std::size_t pen = r.layers.empty() ? 0 : std::min(r.layers.front().pen, pen_layers.size() - 1);
     std::size_t next_pause = 0;
     PointLayer pauses{"pauses (pen changes)", "#ff7f0e", {}, 5.0, true};
+    // Draw points closer than this to the one before last are merged (the renderer leaves out far
+    // more, below a pixel): millions of commands make a preview of a few hundred MB less.
+    const double step_mm = std::max(m.work_area.max.x - m.work_area.min.x, m.work_area.max.y - m.work_area.min.y) / 4000.0;
     for (std::size_t i = 0; i < program.commands.size(); ++i) {
         const motion::Command& c = program.commands[i];
         for (; next_pause < program.pauses.size() && program.pauses[next_pause].command <= i; ++next_pause) {
@@ -557,7 +564,9 @@ Preview program_preview(const motion::Program& program, const motion::MachinePro
         if (by_pen && c.kind == CommandKind::draw && moves) {
             auto& lines = pen_layers[pen].polylines;
             if (!in_draw || lines.empty()) lines.push_back({at});
-            lines.back().push_back(c.end);
+            auto& line = lines.back();
+            if (line.size() >= 2 && distance(line[line.size() - 2], c.end) < step_mm) line.back() = c.end;
+            else line.push_back(c.end);
         }
         if (c.kind == CommandKind::draw && moves) {
             const double v = c.duration_s > 0.0 ? distance(at, c.end) / c.duration_s : 0.0;
@@ -565,7 +574,11 @@ Preview program_preview(const motion::Program& program, const motion::MachinePro
                 ++segment;
                 drawn.samples.push_back({c.start_s, at, true, {}, segment});
             }
-            drawn.samples.push_back({c.start_s + c.duration_s, c.end, true, v * (c.end - at) / std::max(distance(at, c.end), 1e-12), segment});
+            const Sample end{c.start_s + c.duration_s, c.end, true, v * (c.end - at) / std::max(distance(at, c.end), 1e-12), segment};
+            auto& ds = drawn.samples;
+            const std::size_t n = ds.size();
+            if (n >= 2 && ds[n - 2].segment == segment && distance(ds[n - 2].position, c.end) < step_mm) ds.back() = end;
+            else ds.push_back(end);
             speed.t.push_back(c.start_s + 0.5 * c.duration_s);
             speed.speed.push_back(v);
             in_draw = true;

@@ -68,5 +68,7 @@ Trace select_layers(const Trace& trace, const std::vector<std::string>& wanted, 
 /// order, each with that single layer as layers[0] and every stroke's layer = 0; page and
 /// warnings stay with the first).
 std::vector<Trace> split_layers(const Trace& trace);
+/// The same, moving the strokes out of `trace` (a big drawing is not held twice).
+std::vector<Trace> split_layers(Trace&& trace);
 
 }  // namespace ductus
