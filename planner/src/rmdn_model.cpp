@@ -2,6 +2,7 @@
 #include "ductus/planner/rmdn_model.hpp"
 
 #include <bit>
+#include <cmath>
 #include <cstring>
 #include <limits>
 #include <sstream>
@@ -57,13 +58,18 @@ std::string serialise_model(const Model& m) {
                 {"kind", m.kind},
                 {"architecture",
                  {{"cell", "lstm"}, {"gate_order", "i,f,o,g"}, {"peepholes", false}, {"head", m.shape.pen_head ? "bivariate-gmm+bernoulli" : "bivariate-gmm"},
-                  {"pen_head", m.shape.pen_head}, {"inputs", m.shape.inputs}, {"hidden", m.shape.hidden}, {"layers", m.shape.layers}, {"mixtures", m.shape.mixtures}}},
+                  {"pen_head", m.shape.pen_head}, {"style", m.shape.style}, {"inputs", m.shape.inputs}, {"hidden", m.shape.hidden}, {"layers", m.shape.layers}, {"mixtures", m.shape.mixtures}}},
                 {"blocks", blocks},
                 {"normalisation",
                  {{"mean", m.norm.mean}, {"scale", m.norm.scale}, {"dt_range", {m.norm.dt_min, m.norm.dt_max}},
                   {"theta_range", {m.norm.theta_min, m.norm.theta_max}}, {"dv_unit", "plan bounding-box diagonal"}}},
                 {"training", m.training},
                 {"data_digest", m.data_digest}};
+    if (m.shape.style > 0) {
+        json names = json::array();
+        for (std::string_view f : kStyleFeatureNames) names.push_back(std::string(f));
+        header["normalisation"]["style_code"] = {{"features", names}, {"mean", m.norm.style_mean}, {"scale", m.norm.style_scale}};
+    }
     if (m.checkpoint) {
         const TrainerState& c = *m.checkpoint;
         header["checkpoint"] = {{"epoch", c.epoch}, {"adam_t", c.adam.t}, {"best_validation", c.best_validation},
@@ -163,6 +169,15 @@ Model parse_model(std::string_view in, std::string_view source, std::string_view
                    integer(a, "mixtures", field), a.contains("pen_head") ? a.at("pen_head").get<bool>() : false};
         if (m.shape.pen_head != (m.kind == "vtp"))
             throw fail(std::string("architecture: a '") + m.kind + "' model " + (m.kind == "vtp" ? "needs" : "has no") + " a pen-up head");
+        // Files written before the style code have no 'style' (state-only priming): 0.
+        m.shape.style = a.contains("style") ? integer(a, "style", field) : 0;
+        const int style_features = static_cast<int>(kStyleFeatureNames.size());
+        if (m.kind == "dpp" && m.shape.style != 0) throw fail("architecture: a 'dpp' model has no style code ('style' is " + std::to_string(m.shape.style) + ")");
+        if (m.kind == "vtp" && m.shape.style != 0 && m.shape.style != style_features)
+            throw fail("architecture: a style code of " + std::to_string(m.shape.style) + " inputs; this build computes " + std::to_string(style_features));
+        if (m.kind == "vtp" && m.shape.inputs != 3 + m.shape.style)
+            throw fail("architecture: a 'vtp' model with " + std::to_string(m.shape.style) + " style inputs has " + std::to_string(3 + m.shape.style) +
+                       " inputs; the file says " + std::to_string(m.shape.inputs));
         field = "normalisation";
         const json& n = h.at("normalisation");
         m.norm.mean = n.at("mean").get<std::array<double, 5>>();
@@ -171,6 +186,21 @@ Model parse_model(std::string_view in, std::string_view source, std::string_view
         m.norm.dt_max = n.at("dt_range").at(1).get<double>();
         m.norm.theta_min = n.at("theta_range").at(0).get<double>();
         m.norm.theta_max = n.at("theta_range").at(1).get<double>();
+        if (m.shape.style > 0) {
+            field = "normalisation.style_code";
+            if (!n.contains("style_code")) throw fail("header field 'normalisation': the architecture has a style code but 'style_code' is missing");
+            const json& sc = n.at("style_code");
+            std::vector<std::string> names = sc.at("features").get<std::vector<std::string>>();
+            std::vector<std::string> ours(kStyleFeatureNames.begin(), kStyleFeatureNames.end());
+            if (names != ours) throw fail("header field 'normalisation.style_code': features " + json(names).dump() + " are not the ones this build computes " + json(ours).dump());
+            m.norm.style_mean = sc.at("mean").get<std::vector<double>>();
+            m.norm.style_scale = sc.at("scale").get<std::vector<double>>();
+            if (m.norm.style_mean.size() != ours.size() || m.norm.style_scale.size() != ours.size())
+                throw fail("header field 'normalisation.style_code': 'mean' and 'scale' need " + std::to_string(ours.size()) + " values each");
+            for (std::size_t k = 0; k < ours.size(); ++k)
+                if (!std::isfinite(m.norm.style_mean[k]) || !(m.norm.style_scale[k] > 0.0) || !std::isfinite(m.norm.style_scale[k]))
+                    throw fail("header field 'normalisation.style_code': feature '" + ours[k] + "' needs a finite mean and a positive scale");
+        }
         field = "training";
         m.training = h.value("training", json::object());
         field = "data_digest";

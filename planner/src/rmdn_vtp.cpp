@@ -74,18 +74,88 @@ Normalisation fit_vtp_normalisation(std::span<const std::vector<VtpPoint>> data)
     return n;
 }
 
-Sequence make_vtp_sequence(std::span<const VtpPoint> points, const Normalisation& n) {
+Sequence make_vtp_sequence(std::span<const VtpPoint> points, const Normalisation& n, std::span<const float> code) {
     Sequence s;
     s.target_width = 3;
     if (points.size() < 2) return s;
     const std::size_t steps = points.size() - 1;
-    s.inputs.resize(3 * steps);
+    const std::size_t width = 3 + code.size();
+    s.inputs.resize(width * steps);
     s.targets.resize(3 * steps);
     for (std::size_t j = 0; j < steps; ++j) {
-        vtp_input(points[j], n, s.inputs.data() + 3 * j);
+        vtp_input(points[j], n, s.inputs.data() + width * j);
+        std::copy(code.begin(), code.end(), s.inputs.begin() + static_cast<std::ptrdiff_t>(width * j + 3));
         vtp_input(points[j + 1], n, s.targets.data() + 3 * j);
     }
     return s;
+}
+
+std::array<double, kStyleFeatureNames.size()> style_features(std::span<const VtpPoint> points) {
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    double sxx = 0, sxy = 0, syy = 0, length = 0, turn = 0;
+    std::size_t steps = 0, turns = 0, pen_ups = 0;
+    for (std::size_t j = 1; j < points.size(); ++j) {  // point 0 always starts a gesture
+        if (points[j].pen_up) {
+            ++pen_ups;
+            continue;
+        }
+        const Vec2 d = points[j].dv;
+        sxx += d.x * d.x;
+        sxy += d.x * d.y;
+        syy += d.y * d.y;
+        length += norm(d);
+        ++steps;
+        const Vec2 a = points[j - 1].dv;
+        if (j >= 2 && !points[j - 1].pen_up && norm(a) > 1e-9 && norm(d) > 1e-9) {
+            turn += std::abs(std::atan2(a.x * d.y - a.y * d.x, a.x * d.x + a.y * d.y));
+            ++turns;
+        }
+    }
+    std::array<double, kStyleFeatureNames.size()> f{};
+    f.fill(nan);
+    if (sxx + syy > 1e-18) {
+        f[0] = (sxx - syy) / (sxx + syy);
+        f[1] = 2.0 * sxy / (sxx + syy);
+    }
+    if (syy > 1e-18) f[2] = std::clamp(sxy / syy, -3.0, 3.0);
+    if (steps > 0 && length > 0.0) f[3] = std::log(length / static_cast<double>(steps));
+    if (turns > 0) f[4] = turn / static_cast<double>(turns);
+    if (points.size() > 1) f[5] = static_cast<double>(pen_ups) / static_cast<double>(points.size() - 1);
+    return f;
+}
+
+std::vector<float> style_code(const Model& model, std::span<const VtpPoint> points) {
+    const auto k = static_cast<std::size_t>(model.shape.style);
+    if (k == 0) return {};
+    if (model.norm.style_mean.size() != k || model.norm.style_scale.size() != k)
+        throw InputError("the VTP has " + std::to_string(k) + " style inputs but no statistics for them");
+    const auto f = style_features(points);
+    std::vector<float> code(k, 0.0f);
+    for (std::size_t c = 0; c < k; ++c)
+        if (std::isfinite(f[c])) code[c] = static_cast<float>(std::clamp((f[c] - model.norm.style_mean[c]) / model.norm.style_scale[c], -4.0, 4.0));
+    return code;
+}
+
+void fit_style_normalisation(std::span<const std::vector<VtpPoint>> samples, Normalisation& n) {
+    constexpr std::size_t k = kStyleFeatureNames.size();
+    std::array<double, k> sum{}, sq{}, count{};
+    for (const auto& s : samples) {
+        const auto f = style_features(s);
+        for (std::size_t c = 0; c < k; ++c)
+            if (std::isfinite(f[c])) {
+                sum[c] += f[c];
+                sq[c] += f[c] * f[c];
+                ++count[c];
+            }
+    }
+    n.style_mean.assign(k, 0.0);
+    n.style_scale.assign(k, 1.0);
+    for (std::size_t c = 0; c < k; ++c) {
+        if (count[c] == 0) continue;
+        n.style_mean[c] = sum[c] / count[c];
+        const double sd = std::sqrt(std::max(0.0, sq[c] / count[c] - n.style_mean[c] * n.style_mean[c]));
+        n.style_scale[c] = sd > 1e-9 ? sd : 1.0;
+    }
 }
 
 std::vector<Plan> augment_targets(const Plan& plan, std::size_t count, double offset, std::uint64_t seed) {
@@ -124,7 +194,9 @@ std::vector<VtpPoint> chain_points(std::span<const Plan> plans, double gap) {
     return out;
 }
 
-std::vector<std::vector<VtpPoint>> make_chains(std::span<const std::vector<Plan>> groups, std::size_t length, std::uint64_t seed) {
+std::vector<std::vector<VtpPoint>> make_chains(std::span<const std::vector<Plan>> groups, std::size_t length, std::uint64_t seed,
+                                               std::vector<std::size_t>* code_points) {
+    if (code_points != nullptr) code_points->clear();
     if (length < 1) throw InputError("chains need at least one example each");
     std::mt19937_64 rng(seed);
     std::vector<std::vector<VtpPoint>> out;
@@ -137,7 +209,12 @@ std::vector<std::vector<VtpPoint>> make_chains(std::span<const std::vector<Plan>
             std::vector<Plan> chain;
             for (std::size_t k = i; k < std::min(order.size(), i + length); ++k) chain.push_back(group[order[k]]);
             auto pts = chain_points(chain);
-            if (pts.size() >= 2) out.push_back(std::move(pts));
+            if (pts.size() < 2) continue;
+            if (code_points != nullptr) {
+                const std::size_t prefix = std::max<std::size_t>(1, chain.size() - 1);
+                code_points->push_back(chain.size() > 1 ? chain_points(std::span<const Plan>(chain).first(prefix)).size() : pts.size());
+            }
+            out.push_back(std::move(pts));
         }
     }
     return out;
@@ -149,33 +226,55 @@ namespace {
 // `init` (fine-tuning), `resume` (a checkpoint), or fresh.
 DppTraining train_vtp_sequences(std::span<const std::vector<VtpPoint>> sequences, Shape shape, const TrainConfig& config,
                                 const std::function<void(const EpochReport&)>& progress, const std::atomic<bool>* stop,
-                                const Model* resume, const Model* init) {
-    std::vector<std::vector<VtpPoint>> data;
-    for (const auto& pts : sequences)
-        if (pts.size() >= 2) data.push_back(pts);
+                                const Model* resume, const Model* init, std::span<const std::size_t> code_points) {
+    if (!code_points.empty() && code_points.size() != sequences.size())
+        throw InputError("style code prefixes: " + std::to_string(code_points.size()) + " given for " + std::to_string(sequences.size()) + " sequences");
+    std::vector<std::vector<VtpPoint>> data, prefixes;
+    for (std::size_t i = 0; i < sequences.size(); ++i) {
+        const auto& pts = sequences[i];
+        if (pts.size() < 2) continue;
+        data.push_back(pts);
+        const std::size_t n = code_points.empty() ? pts.size() : std::clamp<std::size_t>(code_points[i], 1, pts.size());
+        prefixes.emplace_back(pts.begin(), pts.begin() + static_cast<std::ptrdiff_t>(n));
+    }
     if (data.empty()) throw InputError("no target sequences to learn from (each example needs two targets)");
-    shape.inputs = 3;
+    if (init != nullptr) shape = init->shape;
+    if (resume != nullptr) shape = resume->shape;
+    if (shape.style != 0 && shape.style != kStyleFeatures)
+        throw InputError("a VTP style code has " + std::to_string(kStyleFeatures) + " inputs, not " + std::to_string(shape.style));
+    shape.inputs = 3 + shape.style;
     shape.pen_head = true;
+    Normalisation norm = init != nullptr ? init->norm : resume != nullptr ? resume->norm : fit_vtp_normalisation(data);
+    if (init == nullptr && resume == nullptr && shape.style > 0) fit_style_normalisation(prefixes, norm);
     const auto make = [&](const Normalisation& n) {
+        Model coder;  // style_code needs only the shape's style count and the statistics
+        coder.shape = shape;
+        coder.norm = n;
         std::vector<Sequence> seqs;
-        for (const auto& d : data) seqs.push_back(make_vtp_sequence(d, n));
+        for (std::size_t i = 0; i < data.size(); ++i) seqs.push_back(make_vtp_sequence(data[i], n, style_code(coder, prefixes[i])));
         return seqs;
     };
-    const Normalisation norm = init != nullptr ? init->norm : resume != nullptr ? resume->norm : fit_vtp_normalisation(data);
-    return detail::train_model("vtp", init != nullptr ? init->shape : shape, norm, vtp_digest(data), make, data.size(), config, progress,
-                               stop, resume, init);
+    std::string digest = vtp_digest(data);
+    if (shape.style > 0) {  // the codes' prefixes are part of the data: a checkpoint must see the same
+        std::uint64_t h = fnv1a64(digest);
+        for (const auto& p : prefixes) h = fnv1a64(std::to_string(p.size()) + ",", h);
+        digest = detail::digest_text(h);
+    }
+    return detail::train_model("vtp", shape, norm, digest, make, data.size(), config, progress, stop, resume, init);
 }
 
 }  // namespace
 
 DppTraining train_vtp_points(std::span<const std::vector<VtpPoint>> sequences, const Shape& shape, const TrainConfig& config,
-                             const std::function<void(const EpochReport&)>& progress, const std::atomic<bool>* stop, const Model* resume) {
-    return train_vtp_sequences(sequences, shape, config, progress, stop, resume, nullptr);
+                             const std::function<void(const EpochReport&)>& progress, const std::atomic<bool>* stop, const Model* resume,
+                             std::span<const std::size_t> code_points) {
+    return train_vtp_sequences(sequences, shape, config, progress, stop, resume, nullptr, code_points);
 }
 
 DppTraining adapt_vtp(const Model& base, std::span<const std::vector<VtpPoint>> sequences, const TrainConfig& config,
-                      const std::function<void(const EpochReport&)>& progress, const std::atomic<bool>* stop) {
-    return train_vtp_sequences(sequences, base.shape, config, progress, stop, nullptr, &base);
+                      const std::function<void(const EpochReport&)>& progress, const std::atomic<bool>* stop,
+                      std::span<const std::size_t> code_points) {
+    return train_vtp_sequences(sequences, base.shape, config, progress, stop, nullptr, &base, code_points);
 }
 
 DppTraining train_vtp(std::span<const Plan> plans, const Shape& shape, const TrainConfig& config,
@@ -189,7 +288,7 @@ double vtp_nll(Model& model, std::span<const Plan> plans) {
     std::vector<Sequence> seqs;
     for (const Plan& p : plans) {
         const auto pts = vtp_points(p);
-        if (pts.size() >= 2) seqs.push_back(make_vtp_sequence(pts, model.norm));
+        if (pts.size() >= 2) seqs.push_back(make_vtp_sequence(pts, model.norm, style_code(model, pts)));
     }
     return evaluate_nll(model.net, seqs);
 }
@@ -198,17 +297,23 @@ std::vector<VtpPoint> sample_points(Model& model, const TargetSampleOptions& o) 
     detail::Runner run(model, "vtp", "VTP", o.seed, o.bias);
     if (o.targets < 2) throw InputError("generate: at least 2 targets are needed");
     const Normalisation& n = model.norm;
-    float x[3];
+    const std::vector<VtpPoint> prime = o.primes.empty() ? std::vector<VtpPoint>{} : chain_points(o.primes);
+    // The style code of the primes (0, the training mean, without them) goes with every step.
+    std::vector<float> x(3 + static_cast<std::size_t>(model.shape.style), 0.0f);
+    if (!prime.empty()) {
+        const std::vector<float> code = style_code(model, prime);
+        std::copy(code.begin(), code.end(), x.begin() + 3);
+    }
     std::vector<VtpPoint> out;
     out.reserve(o.targets);
-    if (!o.primes.empty()) {
-        for (const VtpPoint& p : chain_points(o.primes)) {
-            vtp_input(p, n, x);
+    if (!prime.empty()) {
+        for (const VtpPoint& p : prime) {
+            vtp_input(p, n, x.data());
             run.step(x);
         }
     } else {
         out.push_back({Vec2{}, true});
-        vtp_input(out.back(), n, x);
+        vtp_input(out.back(), n, x.data());
         run.step(x);
     }
     while (out.size() < o.targets) {
@@ -224,7 +329,7 @@ std::vector<VtpPoint> sample_points(Model& model, const TargetSampleOptions& o) 
         } else {
             out.push_back(p);
         }
-        vtp_input(p, n, x);
+        vtp_input(p, n, x.data());
         run.step(x);
     }
     return out;

@@ -40,6 +40,7 @@ struct TrainOptions {
     rmdn::TrainConfig config;
     std::string resume;
     std::string from;  // vtp: fine-tune this trained model on the examples (few-shot style)
+    bool no_style_code = false;  // vtp: state-only priming (no style-code inputs)
     bool json = false;
     bool quiet = false;
 };
@@ -93,7 +94,10 @@ void run_train(const TrainOptions& o) {
         if (!o.resume.empty()) throw InputError("--from and --resume: give one (a checkpoint already holds its starting point)");
         from = rmdn::parse_model(read_input(o.from), o.from, "vtp");
     }
-    const rmdn::Shape shape{vtp ? 3 : 5, o.hidden, o.layers, o.mixtures, vtp};
+    if (!vtp && o.no_style_code) throw InputError("--no-style-code: the style code is a vtp input; a dpp has none");
+    if (from && o.no_style_code) throw InputError("--no-style-code with --from: the architecture, style code included, is the base model's");
+    const int style = vtp && !o.no_style_code ? rmdn::kStyleFeatures : 0;
+    const rmdn::Shape shape{vtp ? 3 + style : 5, o.hidden, o.layers, o.mixtures, vtp, style};
     ProgressBar bar("train", !o.quiet && ::isatty(STDERR_FILENO));
     auto progress = [&](const rmdn::EpochReport& r) {
         char detail[160];
@@ -104,7 +108,8 @@ void run_train(const TrainOptions& o) {
         const double done = (r.epoch - 1 + r.fraction) / std::max(1, r.epochs);
         bar.update(done, detail);
     };
-    const std::vector<std::vector<rmdn::VtpPoint>> chains = vtp ? rmdn::make_chains(groups, o.chain, o.config.seed + 17)
+    std::vector<std::size_t> code_points;  // vtp: each chain's prefix whose style code conditions it
+    const std::vector<std::vector<rmdn::VtpPoint>> chains = vtp ? rmdn::make_chains(groups, o.chain, o.config.seed + 17, &code_points)
                                                                  : std::vector<std::vector<rmdn::VtpPoint>>{};
     const std::size_t sequences = vtp ? chains.size() : plans.size();
     const auto t0 = std::chrono::steady_clock::now();
@@ -115,8 +120,8 @@ void run_train(const TrainOptions& o) {
         for (const Plan& p : plans) strokes += stroke_count(p);
         std::cerr << "ductus: training on " << sequences << " sequences (" << strokes << " strokes, " << o.examples.size()
                   << " examples); Ctrl-C writes a checkpoint\n";
-        result = from ? rmdn::adapt_vtp(*from, chains, o.config, progress, &g_interrupted)
-                 : vtp ? rmdn::train_vtp_points(chains, shape, o.config, progress, &g_interrupted, resume ? &*resume : nullptr)
+        result = from ? rmdn::adapt_vtp(*from, chains, o.config, progress, &g_interrupted, code_points)
+                 : vtp ? rmdn::train_vtp_points(chains, shape, o.config, progress, &g_interrupted, resume ? &*resume : nullptr, code_points)
                        : rmdn::train_dpp(plans, shape, o.config, progress, &g_interrupted, resume ? &*resume : nullptr);
     }
     bar.finish();
@@ -183,6 +188,8 @@ void setup_train(CLI::App& root) {
     cmd->add_option("--resume", opts->resume, "Continue from a checkpoint written on Ctrl-C (same examples and options)");
     cmd->add_option("--from", opts->from, "vtp: fine-tune this trained shape model on the examples (e.g. one writer's letters) "
                                           "instead of starting afresh; its architecture and normalisation are kept");
+    cmd->add_flag("--no-style-code", opts->no_style_code, "vtp: no style code — priming then sets only the LSTM state (the paper's "
+                                                          "priming, which does not carry a hand's shapes at small sizes; see docs/rmdn.md)");
     cmd->add_flag("--json", opts->json, "Print a JSON summary on stdout");
     cmd->add_flag("-q,--quiet", opts->quiet, "No progress bar");
     cmd->callback([opts] { run_train(*opts); });

@@ -34,6 +34,9 @@ struct Shape {
     int layers = 2;
     int mixtures = 20;  ///< K; the head has 6K outputs (+1 with pen_head)
     bool pen_head = false;  ///< VTP: a Bernoulli pen-up logit ê after the mixture (BCE with logits)
+    /// VTP: style-code inputs appended to every step's input (rmdn_vtp.hpp, style_code); 0 for none.
+    /// They are part of `inputs` (3 + style for a VTP).
+    int style = 0;
     [[nodiscard]] int outputs() const { return 6 * mixtures + (pen_head ? 1 : 0); }
     /// Target values per step: (x1, x2), plus the pen-up flag x3 ∈ {0, 1} with pen_head.
     [[nodiscard]] int targets() const { return pen_head ? 3 : 2; }

@@ -8,6 +8,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -19,6 +20,10 @@ namespace ductus::rmdn {
 inline constexpr std::string_view kModelMagic = "DUCTRMDN";
 inline constexpr std::uint32_t kModelVersion = 1;
 
+/// The VTP's style code (rmdn_vtp.hpp, style_features): what each input after [Δv, u] measures,
+/// in this order. A model file names them; one that lists others is refused.
+inline constexpr std::array<std::string_view, 6> kStyleFeatureNames{"axis_cos", "axis_sin", "slant", "log_step", "turn", "pen_up_rate"};
+
 /// Input and target statistics: x' = (x − mean) / scale per input column (the pen-up flag has
 /// mean 0 and scale 1); targets (Δt, θ) use the statistics of columns 3 and 4.
 struct Normalisation {
@@ -26,6 +31,9 @@ struct Normalisation {
     std::array<double, 5> scale{1, 1, 1, 1, 1};
     double dt_min = 0.0, dt_max = 1.0;         ///< range of Δt in the training data
     double theta_min = -1.0, theta_max = 1.0;  ///< range of θ in the training data
+    /// VTP with a style code (Shape::style > 0): mean and standard deviation of each style feature
+    /// (style_features, rmdn_vtp.hpp) over the training chains' codes; empty otherwise.
+    std::vector<double> style_mean, style_scale;
 };
 
 struct Model {
