@@ -53,11 +53,12 @@ Plan transformed(Plan p, double a, double b, double c, double d) {
 }
 Plan sheared(const Plan& p, double s) { return transformed(p, 1, s, 0, 1); }
 
-// The slant of a point sequence's pen-down steps: Σ dx·dy / Σ dy² (style feature 2, unclamped here).
-double slant(std::span<const VtpPoint> pts) {
+// The slant of a point sequence's pen-down steps: Σ dx·dy / Σ dy² (style feature 2, unclamped here),
+// optionally of the steps up to `longest` only.
+double slant(std::span<const VtpPoint> pts, double longest = 1e300) {
     double sxy = 0, syy = 0;
     for (std::size_t j = 1; j < pts.size(); ++j)
-        if (!pts[j].pen_up) {
+        if (!pts[j].pen_up && norm(pts[j].dv) <= longest) {
             sxy += pts[j].dv.x * pts[j].dv.y;
             syy += pts[j].dv.y * pts[j].dv.y;
         }
@@ -139,7 +140,7 @@ namespace {
 // model has not seen) in the style. Returns {mean slant retained, share of seeds with the right
 // sign} per sign, after training with `training_seed`.
 struct ShearResult {
-    double style_slant[2]{}, mean_slant[2]{}, retained[2]{}, right_sign[2]{};
+    double style_slant[2]{}, mean_slant[2]{}, retained[2]{}, right_sign[2]{}, short_slant[2]{};
     double seconds = 0;
 };
 
@@ -180,6 +181,7 @@ ShearResult shear_bed(std::uint64_t training_seed, int style, int epochs, std::s
                                            sheared(mx[(3 * k + 2) % 26], sign * s)};
             const auto pts = sample_points(m, {60, 1000 + k, 0.0, primes});
             const double sl = slant(pts);
+            r.short_slant[g] += slant(pts, 0.3) / static_cast<double>(seeds);
             sum += sl;
             if (sl * sign > 0) ++right;
         }
@@ -187,9 +189,10 @@ ShearResult shear_bed(std::uint64_t training_seed, int style, int epochs, std::s
         r.retained[g] = r.mean_slant[g] / r.style_slant[g];
         r.right_sign[g] = right / static_cast<double>(seeds);
         if (print_table())
-            std::printf("shear bed: style code %d, training seed %llu, style %+.2f: slant %+.3f (%.0f %% retained), right sign %.0f %%, %.1f s\n",
+            std::printf("shear bed: style code %d, training seed %llu, style %+.2f: slant %+.3f (%.0f %% retained; steps ≤ 0.3 only %+.3f), "
+                        "right sign %.0f %%, %.1f s\n",
                         style, static_cast<unsigned long long>(training_seed), r.style_slant[g], r.mean_slant[g], 100 * r.retained[g],
-                        100 * r.right_sign[g], r.seconds);
+                        r.short_slant[g], 100 * r.right_sign[g], r.seconds);
     }
     return r;
 }
@@ -334,7 +337,8 @@ TEST_CASE("VTP priming diagnostic: what the state holds and what the first steps
         }
     std::vector<std::size_t> code_points;
     const auto chains = make_chains(groups, 4, 17, &code_points);
-    const int epochs = static_cast<int>(std::getenv("DUCTUS_PRIMING_EPOCHS") != nullptr ? std::atoi(std::getenv("DUCTUS_PRIMING_EPOCHS")) : 60);
+    const char* epochs_knob = std::getenv("DUCTUS_PRIMING_EPOCHS");
+    const int epochs = epochs_knob != nullptr ? std::atoi(epochs_knob) : 60;
     for (int style : {0, kStyleFeatures}) {
         TrainConfig c;
         c.seq_length = 48;
@@ -347,7 +351,7 @@ TEST_CASE("VTP priming diagnostic: what the state holds and what the first steps
         Model m = train_vtp_points(chains, Shape{3 + style, 48, 2, 12, true, style}, c, {}, nullptr, nullptr, code_points).model;
         const int K = m.shape.mixtures;
         const std::vector<Plan>& mx = letters("max");
-        double early[2][2]{}, late[2][2]{};  // [same/opposite prime][sxy, syy]
+        double early[2][2][2]{}, late[2][2][2]{};  // [same/opposite prime][letter's shear +/−][sxy, syy]
         std::vector<std::vector<float>> h_after[2];
         std::vector<float> x, y(static_cast<std::size_t>(m.shape.outputs()));
         for (std::size_t i = 0; i < 26; ++i)
@@ -367,7 +371,7 @@ TEST_CASE("VTP priming diagnostic: what the state holds and what the first steps
                         if (j + 1 == prime_len && same == 0 && i % 2 == 0)
                             h_after[g].emplace_back(st.h.end() - m.shape.hidden, st.h.end());
                         if (j + 1 <= prime_len || pts[j + 1].pen_up) continue;  // only the letter's pen-down targets
-                        auto& acc = j + 1 < prime_len + 6 ? early[same] : late[same];
+                        auto& acc = j + 1 < prime_len + 6 ? early[same][g] : late[same][g];
                         double sxy = 0, syy = 0;
                         predicted_moments(y, K, m.norm, sxy, syy);
                         acc[0] += sign * sxy;  // folded: + is toward the letter's own shear
@@ -413,9 +417,13 @@ TEST_CASE("VTP priming diagnostic: what the state holds and what the first steps
         }
         if (print_table())
             std::printf("diagnostic, style code %d, %d epochs: predicted slant on the letter's first 5 steps after a same-shear prime %+.3f, "
-                        "opposite %+.3f; later steps %+.3f / %+.3f; probe of h after the prime %zu/%zu; sampled: first 8 steps with the "
-                        "prime's sign %zu/%zu, the rest with the first 8's sign %zu/%zu\n",
-                        style, epochs, early[0][0] / early[0][1], early[1][0] / early[1][1], late[0][0] / late[0][1], late[1][0] / late[1][1],
-                        probe_hits, probe_cases, first_right, runs, rest_follows, runs);
+                        "opposite %+.3f; later steps %+.3f / %+.3f (letters sheared +: %+.3f / %+.3f, later %+.3f / %+.3f; sheared −: %+.3f / %+.3f, "
+                        "later %+.3f / %+.3f); probe of h after the prime %zu/%zu; sampled: first 8 steps with the prime's sign %zu/%zu, the rest "
+                        "with the first 8's sign %zu/%zu\n",
+                        style, epochs, (early[0][0][0] + early[0][1][0]) / (early[0][0][1] + early[0][1][1]),
+                        (early[1][0][0] + early[1][1][0]) / (early[1][0][1] + early[1][1][1]), (late[0][0][0] + late[0][1][0]) / (late[0][0][1] + late[0][1][1]),
+                        (late[1][0][0] + late[1][1][0]) / (late[1][0][1] + late[1][1][1]), early[0][0][0] / early[0][0][1], early[1][0][0] / early[1][0][1],
+                        late[0][0][0] / late[0][0][1], late[1][0][0] / late[1][0][1], early[0][1][0] / early[0][1][1], early[1][1][0] / early[1][1][1],
+                        late[0][1][0] / late[0][1][1], late[1][1][0] / late[1][1][1], probe_hits, probe_cases, first_right, runs, rest_follows, runs);
     }
 }

@@ -90,7 +90,8 @@ void setup_generate(CLI::App& root) {
     cmd->add_option("--dpp", opts->dpp, "Style model (.dpp)")->required();
     cmd->add_option("--prime-vtp", opts->prime_vtp,
                     "Example plans or drawings (one or more, e.g. several letters of one writer) whose targets prime the shape "
-                    "model, chained as in training (train vtp --chain)")
+                    "model, chained as in training (train vtp --chain); with a style code (the default of train vtp) their "
+                    "statistics condition every sampled step")
         ->expected(1, -1);
     cmd->add_option("--prime-dpp", opts->prime_dpp, "Example plan or drawing whose dynamics prime the style model");
     cmd->add_option("--targets", opts->targets, "Targets to sample (gestures of one target are dropped)")->capture_default_str()
