@@ -65,6 +65,7 @@ std::string serialise_model(const Model& m) {
                   {"theta_range", {m.norm.theta_min, m.norm.theta_max}}, {"dv_unit", "plan bounding-box diagonal"}}},
                 {"training", m.training},
                 {"data_digest", m.data_digest}};
+    if (m.norm.pen_down_step_max > 0.0) header["normalisation"]["pen_down_step_max"] = m.norm.pen_down_step_max;
     if (m.shape.style > 0) {
         json names = json::array();
         for (std::string_view f : kStyleFeatureNames) names.push_back(std::string(f));
@@ -186,6 +187,9 @@ Model parse_model(std::string_view in, std::string_view source, std::string_view
         m.norm.dt_max = n.at("dt_range").at(1).get<double>();
         m.norm.theta_min = n.at("theta_range").at(0).get<double>();
         m.norm.theta_max = n.at("theta_range").at(1).get<double>();
+        m.norm.pen_down_step_max = n.value("pen_down_step_max", 0.0);
+        if (!std::isfinite(m.norm.pen_down_step_max) || m.norm.pen_down_step_max < 0.0)
+            throw fail("header field 'normalisation': 'pen_down_step_max' must be a non-negative number");
         if (m.shape.style > 0) {
             field = "normalisation.style_code";
             if (!n.contains("style_code")) throw fail("header field 'normalisation': the architecture has a style code but 'style_code' is missing");

@@ -57,7 +57,9 @@ Normalisation fit_vtp_normalisation(std::span<const std::vector<VtpPoint>> data)
     Normalisation n;
     double sum[2]{}, sq[2]{}, count = 0;
     for (const auto& seq : data)
-        for (const VtpPoint& p : seq) {
+        for (std::size_t j = 0; j < seq.size(); ++j) {
+            const VtpPoint& p = seq[j];
+            if (j > 0 && !p.pen_up) n.pen_down_step_max = std::max(n.pen_down_step_max, norm(p.dv));
             const double v[2] = {p.dv.x, p.dv.y};
             for (int c = 0; c < 2; ++c) {
                 sum[c] += v[c];
@@ -321,6 +323,9 @@ std::vector<VtpPoint> sample_points(Model& model, const TargetSampleOptions& o) 
         VtpPoint p;
         p.dv = {detail::denormalise(z1, n, 0, -kMaxStep, kMaxStep, 0.0), detail::denormalise(z2, n, 1, -kMaxStep, kMaxStep, 0.0)};
         p.pen_up = run.pen_up();
+        // The head draws Δv and the pen-up flag independently given the state, so a jump to the next
+        // letter is sometimes drawn pen-down: a step longer than any pen-down step in the data is one.
+        if (!p.pen_up && n.pen_down_step_max > 0.0 && norm(p.dv) > n.pen_down_step_max) p.pen_up = true;
         if (out.empty()) {
             // After a prime: the drawn jump leads to the new tag, which starts a gesture at the
             // origin; the network goes on from the jump (as after a letter of a training chain).

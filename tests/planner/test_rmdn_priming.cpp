@@ -182,6 +182,11 @@ ShearResult shear_bed(std::uint64_t training_seed, int style, int epochs, std::s
             const auto pts = sample_points(m, {60, 1000 + k, 0.0, primes});
             const double sl = slant(pts);
             r.short_slant[g] += slant(pts, 0.3) / static_cast<double>(seeds);
+            if (std::getenv("DUCTUS_PRIMING_STEPS") != nullptr)
+                for (std::size_t j = 1; j < pts.size(); ++j)
+                    if (!pts[j].pen_up && norm(pts[j].dv) > 0.3)
+                        std::printf("  seed %zu sign %+.0f: pen-down step %zu of %.3f (%+.3f, %+.3f), next pen-up %d\n", k, sign, j, norm(pts[j].dv),
+                                    pts[j].dv.x, pts[j].dv.y, j + 1 < pts.size() && pts[j + 1].pen_up ? 1 : 0);
             sum += sl;
             if (sl * sign > 0) ++right;
         }
@@ -325,7 +330,7 @@ void input_of(const Model& m, const VtpPoint& p, std::span<const float> code, st
 // prime; and in sampling, how often the slant of the first 8 sampled steps has the prime's sign and
 // the rest the first 8's sign. Hidden: run with
 // DUCTUS_PRIMING_TABLE=1 build/tests/test_planner "[diagnostic]".
-TEST_CASE("VTP priming diagnostic: what the state holds and what the first steps do", "[.][diagnostic]") {
+TEST_CASE("VTP priming diagnostic: what the state holds and what the first steps do", "[.][diagnostic][train]") {
     const double s = 0.6;
     std::vector<std::vector<Plan>> groups(2);
     std::uint64_t seed = 100;

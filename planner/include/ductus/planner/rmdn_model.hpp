@@ -34,6 +34,9 @@ struct Normalisation {
     /// VTP with a style code (Shape::style > 0): mean and standard deviation of each style feature
     /// (style_features, rmdn_vtp.hpp) over the training chains' codes; empty otherwise.
     std::vector<double> style_mean, style_scale;
+    /// VTP: the longest pen-down |Δv| in the training data (diagonals; 0 in files written before it).
+    /// A sampled step longer than that is a jump, drawn with the pen up (sample_points).
+    double pen_down_step_max = 0.0;
 };
 
 struct Model {

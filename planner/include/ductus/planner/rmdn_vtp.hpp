@@ -28,7 +28,8 @@ struct VtpPoint {
 
 /// The points of a plan, gestures in order.
 std::vector<VtpPoint> vtp_points(const Plan& plan);
-/// Mean and standard deviation of Δv (columns 0 and 1 of Normalisation; the others stay 0 / 1).
+/// Mean and standard deviation of Δv (columns 0 and 1 of Normalisation; the others stay 0 / 1) and
+/// the longest pen-down step (pen_down_step_max).
 Normalisation fit_vtp_normalisation(std::span<const std::vector<VtpPoint>> data);
 /// Inputs [Δv', u] and targets [Δv'_next, u_next] for points 0 … n−2 (target width 3). With a
 /// style code (style_code), it follows [Δv', u] in every step's input.
