@@ -115,6 +115,14 @@ TEST_CASE("Style code: a VTP with one round-trips through the model file, files 
     const auto code = style_code(back, vtp_points(sheared(letters("jules")[0], 0.6)));
     REQUIRE(code.size() == static_cast<std::size_t>(kStyleFeatures));
     CHECK(code[2] > 1.0);  // a slant far above the letters' mean
+    // The longest pen-down step of the data is kept: longer sampled steps are drawn pen-up.
+    double longest = 0;
+    for (const auto& ch : chains)
+        for (std::size_t j = 1; j < ch.size(); ++j)
+            if (!ch[j].pen_up) longest = std::max(longest, norm(ch[j].dv));
+    m.norm.pen_down_step_max = fit_vtp_normalisation(chains).pen_down_step_max;
+    CHECK(m.norm.pen_down_step_max == longest);
+    CHECK(parse_model(serialise_model(m), "styled.vtp").norm.pen_down_step_max == longest);
     // A file of the old form: no 'style' in the architecture, 3 inputs.
     Model old;
     old.kind = "vtp";
@@ -124,6 +132,7 @@ TEST_CASE("Style code: a VTP with one round-trips through the model file, files 
     std::string text = serialise_model(old);
     const Model loaded = parse_model(text, "old.vtp", "vtp");
     CHECK(loaded.shape.style == 0);
+    CHECK(loaded.norm.pen_down_step_max == 0.0);  // no rule for files without it
     CHECK(style_code(loaded, chains[0]).empty());
     CHECK(sample_points(const_cast<Model&>(loaded), {10, 1, 0.0, {}}).size() == 10);
     // A style code of another size, or inputs that do not match it, are refused by name.

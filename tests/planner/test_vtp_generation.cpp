@@ -225,12 +225,16 @@ TEST_CASE("VTP: sampled sequences match the training statistics, and priming mov
     // seeds 1–4 (DUCTUS_VTP_SEED): KS |Δv| 0.04–0.08, KS turn 0.04–0.05, mean |turn| within 6 %,
     // mean |Δv| within 10 %, pen-up rate within 12 %; the bounds leave room for other platforms
     // (with -march=native the float kernels differ by CPU: on an AMD EPYC, 2026-12-18, the same
-    // default seed gives mean |Δv| 14.6 % off while its KS stays below 0.10, hence 16 %).
+    // default seed gives mean |Δv| 14.6 % off while its KS stays below 0.10, hence 16 %). Since a
+    // sampled step longer than any pen-down step of the data is drawn pen-up (issue 21: such steps
+    // were jumps to the next letter drawn pen-down), those no longer count as strokes, and the
+    // strokes left are shorter than the chains' by 20.7 % on that machine (the KS bounds hold),
+    // hence 24 %: the samples' steps are short, as the unprimed table above shows.
     CHECK(ks(gen.lengths, trained.lengths) < 0.10);
     CHECK(ks(gen.lengths, data.lengths) < 0.10);
     CHECK(ks(gen.turns, trained.turns) < 0.08);
     CHECK(std::abs(mean(gen.turns) - mean(trained.turns)) < 0.08 * mean(trained.turns));
-    CHECK(std::abs(mean(gen.lengths) - mean(trained.lengths)) < 0.16 * mean(trained.lengths));
+    CHECK(std::abs(mean(gen.lengths) - mean(trained.lengths)) < 0.24 * mean(trained.lengths));
     CHECK(std::abs(gen.pen_up_rate() - trained.pen_up_rate()) < 0.2 * trained.pen_up_rate());
     // Primed (3-letter chains) with max, the lengths are closer (KS) to max's than to jules'; primed
     // with jules, the turning angles are closer to jules' than to max's (both hold for seeds 1–4).
