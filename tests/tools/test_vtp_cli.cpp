@@ -89,3 +89,28 @@ TEST_CASE("train vtp --from fine-tunes a shape model on one writer's letters, ke
     CHECK(r.exit_code == 2);
     CHECK_THAT(r.err, Contains("--from"));
 }
+
+TEST_CASE("train vtp has a style code by default, --no-style-code trains state-only priming, and generate primes either", "[rmdn][vtp][cli]") {
+    TempDir dir;
+    const std::string letters = kDir + "jules/A.gml " + kDir + "jules/B.gml " + kDir + "max/C.gml";
+    const std::string coded = dir.file("coded.vtp"), plain = dir.file("plain.vtp"), dpp = dir.file("s.dpp");
+    REQUIRE(run_ductus("train vtp " + letters + " -o " + coded + kTiny).exit_code == 0);
+    REQUIRE(run_ductus("train vtp " + letters + " -o " + plain + kTiny + " --no-style-code").exit_code == 0);
+    CHECK_THAT(slurp(coded), Contains("\"style\": 6") && Contains("\"style_code\"") && Contains("\"inputs\": 9"));
+    CHECK_THAT(slurp(plain), Contains("\"style\": 0") && Contains("\"inputs\": 3"));
+    REQUIRE(run_ductus("train dpp " + kDir + "jules/A.gml -o " + dpp + kTiny).exit_code == 0);
+    for (const std::string& vtp : {coded, plain}) {
+        const CommandResult g = run_ductus("generate --vtp " + vtp + " --dpp " + dpp + " --prime-vtp " + kDir + "max/D.gml " + kDir +
+                                           "max/E.gml --prime-dpp " + kDir + "max/F.gml --targets 20 --seed 3 -o " + dir.file("tag.json"));
+        CHECK(g.exit_code == 0);
+    }
+    CommandResult r = run_ductus("train dpp " + kDir + "jules/A.gml -o " + dir.file("x.dpp") + kTiny + " --no-style-code");
+    CHECK(r.exit_code == 2);
+    CHECK_THAT(r.err, Contains("--no-style-code: the style code is a vtp input"));
+    r = run_ductus("train vtp " + kDir + "jules/C.gml --from " + coded + " -o " + dir.file("y.vtp") + kTiny + " --no-style-code");
+    CHECK(r.exit_code == 2);
+    CHECK_THAT(r.err, Contains("the architecture, style code included, is the base model's"));
+    // Fine-tuning keeps the base's style code.
+    REQUIRE(run_ductus("train vtp " + kDir + "jules/C.gml --from " + coded + " -o " + dir.file("z.vtp") + kTiny).exit_code == 0);
+    CHECK_THAT(slurp(dir.file("z.vtp")), Contains("\"style\": 6"));
+}
