@@ -9,6 +9,7 @@ PACKAGES=(
   libeigen3-dev libcli11-dev nlohmann-json3-dev catch2 libpugixml-dev
   libserialport-dev libusb-1.0-0-dev libevdev-dev libcpp-httplib-dev
   hershey-fonts-data umockdev
+  gcc-avr avr-libc simavr libsimavr-dev libelf-dev
 )
 
 missing=()

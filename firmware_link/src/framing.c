@@ -156,3 +156,18 @@ int dl_setpoint_decode(const uint8_t* payload, size_t n, dl_setpoint* sp) {
     for (uint8_t j = 0; j < joints; ++j) sp->q[j] = (int32_t)get_u32(payload + 11 + 4u * j);
     return 1;
 }
+
+size_t dl_executed_encode(const dl_executed* e, uint8_t* out, size_t cap) {
+    if (cap < 6u) return 0;
+    out[0] = DL_MSG_EXECUTED;
+    put_u32(out + 1, e->index);
+    out[5] = e->free_slots;
+    return 6u;
+}
+
+int dl_executed_decode(const uint8_t* payload, size_t n, dl_executed* e) {
+    if (n != 6u || payload[0] != DL_MSG_EXECUTED) return 0;
+    e->index = get_u32(payload + 1);
+    e->free_slots = payload[5];
+    return 1;
+}

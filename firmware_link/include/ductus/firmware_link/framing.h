@@ -98,6 +98,24 @@ size_t dl_setpoint_encode(const dl_setpoint* sp, uint8_t* out, size_t cap);
 /* Returns 1 on success, 0 if the payload is not a well-formed set-point. */
 int dl_setpoint_decode(const uint8_t* payload, size_t n, dl_setpoint* sp);
 
+/* Device reports (payloads of device → host frames, unsequenced; the host keeps them for
+ * take_reports()). Little-endian like the set-point.
+ *  hello:    DL_MSG_HELLO, u8 protocol version, u8 joint count, u8 queue capacity, ASCII firmware name
+ *            (sent once at boot, so a host that listens can tell which firmware it talks to)
+ *  executed: DL_MSG_EXECUTED, u32 index of the last set-point whose time has come on the device, u8 free
+ *            queue slots (sent periodically while a program runs; the basis for resumable arm plots) */
+#define DL_MSG_HELLO 0x80u
+#define DL_MSG_EXECUTED 0x81u
+#define DL_PROTOCOL_VERSION 1u
+typedef struct dl_executed {
+    uint32_t index;
+    uint8_t free_slots;
+} dl_executed;
+/* Returns the encoded length (6), 0 if out is too small. */
+size_t dl_executed_encode(const dl_executed* e, uint8_t* out, size_t cap);
+/* Returns 1 on success, 0 if the payload is not an executed report. */
+int dl_executed_decode(const uint8_t* payload, size_t n, dl_executed* e);
+
 #ifdef __cplusplus
 }
 #endif

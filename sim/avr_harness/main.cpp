@@ -1,0 +1,226 @@
+// ductus-avr-harness: runs an AVR firmware ELF (ATmega328P, 16 MHz) under simavr in real time, bridges
+// its UART0 to a pseudo-terminal (raw mode; the host opens the slave with termios like any pty) with
+// bytes paced at the wire's baud rate, and logs the pulses on PB1/PB2/PB3 (the arm firmware's q1, q2
+// and pen servos) to a CSV: `t_s,pin,width_us` (t_s the rising edge in simulated time).
+//
+//   ductus-avr-harness FIRMWARE.elf --pulses OUT.csv [--baud 115200]
+// prints the pty's path on its first line, runs until SIGTERM/SIGINT, then prints a JSON summary.
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
+#include <termios.h>
+#include <unistd.h>
+
+#include <array>
+#include <chrono>
+#include <csignal>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <deque>
+#include <string>
+#include <thread>
+#include <vector>
+
+extern "C" {
+#include <simavr/avr_ioport.h>
+#include <simavr/avr_uart.h>
+#include <simavr/sim_avr.h>
+#include <simavr/sim_elf.h>
+}
+
+namespace {
+
+volatile std::sig_atomic_t g_stop = 0;
+void on_signal(int /*sig*/) { g_stop = 1; }
+
+struct Harness {
+    avr_t* avr = nullptr;
+    int master = -1;
+    std::FILE* csv = nullptr;
+    std::deque<std::uint8_t> to_avr;    // bytes from the host, waiting for their slot on the wire
+    std::vector<std::uint8_t> to_host;  // bytes the firmware transmitted
+    avr_cycle_count_t cycles_per_byte = 0;
+    bool uart_ready = true;             // simavr's XON/XOFF: room in its input FIFO
+    bool byte_timer_armed = false;
+    std::array<avr_cycle_count_t, 8> rise{};
+    std::array<bool, 8> high{};
+    long pulses = 0;
+    long bytes_in = 0;
+    long bytes_out = 0;
+};
+
+Harness g;  // simavr's callbacks carry a void*, but one harness per process keeps them simple
+
+void uart_out(avr_irq_t* /*irq*/, uint32_t value, void* /*param*/) {
+    g.to_host.push_back(static_cast<std::uint8_t>(value));
+    ++g.bytes_out;
+}
+void uart_xon(avr_irq_t* /*irq*/, uint32_t /*value*/, void* /*param*/) { g.uart_ready = true; }
+void uart_xoff(avr_irq_t* /*irq*/, uint32_t /*value*/, void* /*param*/) { g.uart_ready = false; }
+
+// One byte onto the wire every 10 bit times (8N1), as a real serial line delivers them.
+avr_cycle_count_t feed_byte(avr_t* avr, avr_cycle_count_t /*when*/, void* /*param*/) {
+    if (g.to_avr.empty() || !g.uart_ready) {
+        g.byte_timer_armed = false;
+        return 0;
+    }
+    avr_raise_irq(avr_io_getirq(avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_INPUT), g.to_avr.front());
+    g.to_avr.pop_front();
+    ++g.bytes_in;
+    return avr->cycle + g.cycles_per_byte;
+}
+
+void arm_feed() {
+    if (g.byte_timer_armed || g.to_avr.empty()) return;
+    g.byte_timer_armed = true;
+    avr_cycle_timer_register(g.avr, g.cycles_per_byte, feed_byte, nullptr);
+}
+
+void pin_change(avr_irq_t* /*irq*/, uint32_t value, void* param) {
+    const auto pin = static_cast<std::size_t>(reinterpret_cast<std::uintptr_t>(param));
+    const bool level = value != 0;
+    if (level == g.high[pin]) return;
+    g.high[pin] = level;
+    if (level) {
+        g.rise[pin] = g.avr->cycle;
+        return;
+    }
+    const double f = static_cast<double>(g.avr->frequency);
+    std::fprintf(g.csv, "%.7f,PB%zu,%.3f\n", static_cast<double>(g.rise[pin]) / f, pin,
+                 static_cast<double>(g.avr->cycle - g.rise[pin]) * 1e6 / f);
+    ++g.pulses;
+}
+
+int open_pty(std::string& path) {
+    const int m = ::posix_openpt(O_RDWR | O_NOCTTY);
+    if (m < 0 || ::grantpt(m) != 0 || ::unlockpt(m) != 0) return -1;
+    const char* name = ::ptsname(m);
+    if (name == nullptr) return -1;
+    path = name;
+    // Raw mode on the slave (the line discipline lives there): no echo of the firmware's bytes back
+    // into it before a host has opened the port.
+    const int s = ::open(name, O_RDWR | O_NOCTTY);
+    if (s >= 0) {
+        termios tio{};
+        if (::tcgetattr(s, &tio) == 0) {
+            ::cfmakeraw(&tio);
+            ::tcsetattr(s, TCSANOW, &tio);
+        }
+        ::close(s);
+    }
+    ::fcntl(m, F_SETFL, ::fcntl(m, F_GETFL) | O_NONBLOCK);
+    return m;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+    std::string elf;
+    std::string csv_path;
+    long baud = 115200;
+    for (int i = 1; i < argc; ++i) {
+        const std::string a = argv[i];
+        if (a == "--pulses" && i + 1 < argc) {
+            csv_path = argv[++i];
+        } else if (a == "--baud" && i + 1 < argc) {
+            baud = std::strtol(argv[++i], nullptr, 10);
+        } else if (elf.empty() && !a.starts_with("-")) {
+            elf = a;
+        } else {
+            std::fprintf(stderr, "usage: ductus-avr-harness FIRMWARE.elf --pulses OUT.csv [--baud N]\n");
+            return 2;
+        }
+    }
+    if (elf.empty() || csv_path.empty() || baud <= 0) {
+        std::fprintf(stderr, "usage: ductus-avr-harness FIRMWARE.elf --pulses OUT.csv [--baud N]\n");
+        return 2;
+    }
+    // simavr prints "Loaded …" on stdout while loading: send it to stderr, so that the pty path is
+    // the first line a parent reads.
+    std::fflush(stdout);
+    const int saved_stdout = ::dup(STDOUT_FILENO);
+    ::dup2(STDERR_FILENO, STDOUT_FILENO);
+    elf_firmware_t fw{};
+    const int read_rc = elf_read_firmware(elf.c_str(), &fw);
+    if (read_rc != 0) {
+        std::fprintf(stderr, "avr-harness: cannot read %s\n", elf.c_str());
+        return 1;
+    }
+    g.avr = avr_make_mcu_by_name("atmega328p");
+    if (g.avr == nullptr) {
+        std::fprintf(stderr, "avr-harness: simavr has no atmega328p\n");
+        return 1;
+    }
+    avr_init(g.avr);
+    g.avr->log = LOG_NONE;  // simavr's "Loaded …" lines would precede the pty path on stdout
+    avr_load_firmware(g.avr, &fw);
+    g.avr->frequency = 16000000;
+    std::fflush(stdout);
+    ::dup2(saved_stdout, STDOUT_FILENO);
+    ::close(saved_stdout);
+    g.cycles_per_byte = static_cast<avr_cycle_count_t>(10LL * 16000000 / baud);
+
+    g.csv = std::fopen(csv_path.c_str(), "w");
+    if (g.csv == nullptr) {
+        std::fprintf(stderr, "avr-harness: cannot write %s\n", csv_path.c_str());
+        return 1;
+    }
+    std::fprintf(g.csv, "t_s,pin,width_us\n");
+    std::string pty;
+    g.master = open_pty(pty);
+    if (g.master < 0) {
+        std::fprintf(stderr, "avr-harness: cannot open a pty\n");
+        return 1;
+    }
+
+    avr_irq_register_notify(avr_io_getirq(g.avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_OUTPUT), uart_out, nullptr);
+    avr_irq_register_notify(avr_io_getirq(g.avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_OUT_XON), uart_xon, nullptr);
+    avr_irq_register_notify(avr_io_getirq(g.avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_OUT_XOFF), uart_xoff, nullptr);
+    for (const std::uintptr_t pin : {1u, 2u, 3u}) {
+        avr_irq_register_notify(avr_io_getirq(g.avr, AVR_IOCTL_IOPORT_GETIRQ('B'), static_cast<int>(pin)), pin_change,
+                                reinterpret_cast<void*>(pin));
+    }
+    std::signal(SIGTERM, on_signal);
+    std::signal(SIGINT, on_signal);
+    std::signal(SIGPIPE, SIG_IGN);
+    std::printf("%s\n", pty.c_str());
+    std::fflush(stdout);
+
+    // Real time: simulate in 1 ms slices and sleep (polling the pty) while ahead of the wall clock.
+    const auto start = std::chrono::steady_clock::now();
+    const avr_cycle_count_t slice = 16000;
+    int state = cpu_Running;
+    long lag_slices = 0;
+    while (g_stop == 0 && state != cpu_Done && state != cpu_Crashed) {
+        const avr_cycle_count_t until = g.avr->cycle + slice;
+        while (g.avr->cycle < until && state != cpu_Done && state != cpu_Crashed) state = avr_run(g.avr);
+        if (!g.to_host.empty()) {
+            const ssize_t n = ::write(g.master, g.to_host.data(), g.to_host.size());
+            // No reader (EIO) or a full pty: the wire drops the bytes, as a real one would.
+            (void)n;
+            g.to_host.clear();
+        }
+        const double sim_s = static_cast<double>(g.avr->cycle) / 16e6;
+        const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+        const int wait_ms = sim_s > wall_s ? static_cast<int>((sim_s - wall_s) * 1000.0) : 0;
+        if (sim_s < wall_s - 0.01) ++lag_slices;
+        pollfd pfd{g.master, POLLIN, 0};
+        if (::poll(&pfd, 1, wait_ms) > 0 && (pfd.revents & POLLIN) != 0) {
+            std::array<std::uint8_t, 512> buf{};
+            const ssize_t n = ::read(g.master, buf.data(), buf.size());
+            if (n > 0) g.to_avr.insert(g.to_avr.end(), buf.begin(), buf.begin() + n);
+        } else if (wait_ms > 0) {
+            std::this_thread::sleep_for(std::chrono::microseconds(200));  // EIO/HUP with no client: do not spin
+        }
+        arm_feed();
+    }
+    std::fflush(g.csv);
+    std::fclose(g.csv);
+    std::printf("{\"sim_s\":%.6f,\"bytes_in\":%ld,\"bytes_out\":%ld,\"pulses\":%ld,\"lag_slices\":%ld,\"state\":%d}\n",
+                static_cast<double>(g.avr->cycle) / 16e6, g.bytes_in, g.bytes_out, g.pulses, lag_slices, state);
+    std::fflush(stdout);
+    avr_terminate(g.avr);
+    ::close(g.master);
+    return state == cpu_Crashed ? 1 : 0;
+}
