@@ -47,6 +47,26 @@ dl_setpoint parse_setpoint_line(std::string_view line, std::uint32_t index) {
     return sp;
 }
 
+namespace {
+
+std::optional<ArmHello> decode_hello(const std::vector<std::uint8_t>& r) {
+    if (r.size() < 4 || r[0] != DL_MSG_HELLO) return std::nullopt;
+    ArmHello h;
+    h.protocol = r[1];
+    h.joints = r[2];
+    h.queue_capacity = r[3];
+    for (std::size_t i = 4; i < r.size(); ++i) h.firmware.push_back(r[i] >= 32 && r[i] < 127 ? static_cast<char>(r[i]) : '?');
+    return h;
+}
+
+}  // namespace
+
+double derived_retransmit_timeout(std::size_t window, double wire_bytes_per_s, double margin_s) {
+    const double frame = DL_FRAME_OVERHEAD + 11.0 + 2 * 4.0;  // a two-joint set-point frame
+    const double ack = DL_FRAME_OVERHEAD;
+    return 2.0 * (static_cast<double>(window) * frame + ack) / wire_bytes_per_s + margin_s;
+}
+
 SetpointPlotResult plot_setpoints(Transport& t, const Clock& clock, const SetpointPlotJob& job, const PlotHooks& hooks) {
     SetpointPlotResult result;
     result.estimated_s = job.estimated_s;
@@ -54,6 +74,7 @@ SetpointPlotResult plot_setpoints(Transport& t, const Clock& clock, const Setpoi
     points.reserve(job.lines.size() + 1);
     for (std::size_t i = 0; i < job.lines.size(); ++i) points.push_back(parse_setpoint_line(job.lines[i], static_cast<std::uint32_t>(i)));
     if (points.empty()) throw InputError("set-point program: no set-points");
+    if (job.config.size() > DL_MAX_PAYLOAD) throw InputError("set-point program: calibration message too long");
     std::unique_ptr<JournalWriter> journal;
     if (!job.journal_path.empty()) journal = std::make_unique<JournalWriter>(job.journal_path, job.header);
     auto kept = [&](const std::string& what) {
@@ -61,14 +82,30 @@ SetpointPlotResult plot_setpoints(Transport& t, const Clock& clock, const Setpoi
     };
 
     link::SetpointLinkOptions lo = job.link;
-    if (job.wire_bytes_per_s > 0) {
-        const double window_s = static_cast<double>(lo.window) * (DL_FRAME_OVERHEAD + 11 + 2 * 4) / job.wire_bytes_per_s;
-        lo.retransmit_timeout_s = std::max(lo.retransmit_timeout_s, 2.0 * window_s);
-    }
+    if (job.wire_bytes_per_s > 0) lo.retransmit_timeout_s = derived_retransmit_timeout(lo.window, job.wire_bytes_per_s, job.scheduling_margin_s);
+    result.retransmit_timeout_s = lo.retransmit_timeout_s;
     link::SetpointLinkHost host(lo);
-    const double t0 = clock.now();
-    double last_rx = t0, first_ack = -1, last_progress = -1e9;
-    std::size_t enqueued = 0;
+    // The preamble: a hello request and the calibration, acknowledged before the first set-point.
+    std::size_t preamble = 0;
+    if (job.handshake) {
+        const std::uint8_t hello = DL_MSG_HELLO;
+        host.enqueue({&hello, 1});
+        ++preamble;
+    }
+    if (!job.config.empty()) {
+        host.enqueue(job.config);
+        ++preamble;
+    }
+    bool ready = preamble == 0;
+    double lead_s = job.lead_s;
+    const double period_s = points.size() > 1 ? (points[1].t_us - points[0].t_us) * 1e-6 : 0.005;
+    std::optional<std::pair<int, std::uint16_t>> config_ack;  // status, CRC
+    auto set_points_acked = [&] { return host.acknowledged() > preamble ? host.acknowledged() - preamble : std::size_t{0}; };
+
+    double t0 = clock.now();
+    double waiting_since = t0, first_ack = -1, last_progress = -1e9;
+    std::size_t enqueued = 0, last_acked = 0;
+    bool was_idle = false;
     double end_t = points.back().t_us * 1e-6;  // program time of the last set-point
     bool aborted = false;
     std::array<char, 4096> buf{};
@@ -79,6 +116,7 @@ SetpointPlotResult plot_setpoints(Transport& t, const Clock& clock, const Setpoi
             if (in != Interrupt::none && !aborted) {
                 // No feed hold on a set-point arm: stop sending, and lift the pen where the arm stands.
                 aborted = true;
+                if (!ready) break;
                 if (enqueued > 0 && enqueued < points.size()) {
                     dl_setpoint up = points[enqueued - 1];
                     up.index = static_cast<std::uint32_t>(enqueued);
@@ -89,32 +127,81 @@ SetpointPlotResult plot_setpoints(Transport& t, const Clock& clock, const Setpoi
                     end_t = up.t_us * 1e-6;
                 }
             }
+            if (!ready && host.acknowledged() >= preamble) {
+                ready = true;
+                if (result.hello) {
+                    const ArmHello& h = *result.hello;
+                    if (h.protocol != DL_PROTOCOL_VERSION || h.joints < 2) {
+                        throw WorkError("the arm's firmware '" + h.firmware + "' speaks protocol " + std::to_string(h.protocol) + " with " +
+                                        std::to_string(h.joints) + " joint(s); ductus needs protocol " +
+                                        std::to_string(DL_PROTOCOL_VERSION) + " with 2 joints");
+                    }
+                    // Keep what the device holds (the lead plus its start delay) within 80 % of its queue.
+                    const double fits_s = 0.8 * h.queue_capacity * period_s - job.start_delay_s;
+                    if (fits_s <= 0) throw WorkError("the arm's queue of " + std::to_string(h.queue_capacity) + " set-points is too short for this program's rate");
+                    lead_s = std::min(lead_s, fits_s);
+                    if (!job.config.empty()) {
+                        const std::uint16_t want = dl_crc16(job.config.data(), job.config.size(), 0xFFFFu);
+                        if (!config_ack) throw WorkError("the arm's firmware '" + h.firmware + "' did not confirm the calibration (no config report)");
+                        if (config_ack->first != 0) throw WorkError("the arm's firmware '" + h.firmware + "' refused the machine profile's servo calibration");
+                        if (config_ack->second != want) {
+                            char msg[160];
+                            std::snprintf(msg, sizeof msg, "the arm's firmware holds a different calibration than the machine profile's (CRC %04X, expected %04X)",
+                                          config_ack->second, want);
+                            throw WorkError(msg);
+                        }
+                        result.calibration_checked = true;
+                    }
+                }
+                t0 = clock.now();  // the program's clock starts with the first set-point
+            }
             // Pace: a set-point goes out `lead_s` before its time on the device's clock.
-            while (enqueued < points.size() && (now - t0) + job.lead_s >= points[enqueued].t_us * 1e-6) {
+            while (ready && enqueued < points.size() && (now - t0) + lead_s >= points[enqueued].t_us * 1e-6) {
                 host.enqueue_setpoint(points[enqueued++]);
             }
+            if (host.idle()) {
+                was_idle = true;
+            } else if (was_idle) {
+                was_idle = false;
+                waiting_since = now;
+            }
             const auto frames = host.poll(now);
-            if (journal) journal->progress(static_cast<long>(std::min(host.acknowledged(), job.lines.size())) - 1,
+            if (journal) journal->progress(static_cast<long>(std::min(set_points_acked(), job.lines.size())) - 1,
                                            static_cast<long>(std::min(enqueued, job.lines.size())) - 1);
             if (!frames.empty()) t.write(std::string_view(reinterpret_cast<const char*>(frames.data()), frames.size()));
             const std::size_t n = t.read(buf, job.poll_s);
             if (n) {
-                last_rx = clock.now();
                 host.receive(std::span(reinterpret_cast<const std::uint8_t*>(buf.data()), n), clock.now());
-                if (first_ack < 0 && host.acknowledged() > 0) first_ack = clock.now();
+                for (const auto& r : host.take_reports()) {
+                    dl_executed e{};
+                    if (auto h = decode_hello(r)) {
+                        result.hello = h;
+                    } else if (dl_executed_decode(r.data(), r.size(), &e)) {
+                        result.executed = e.index;
+                    } else if (r.size() == 4 && r[0] == DL_MSG_CONFIG_ACK) {
+                        config_ack = std::make_pair(static_cast<int>(r[1]), static_cast<std::uint16_t>(r[2] | (r[3] << 8)));
+                    }
+                }
+                if (first_ack < 0 && set_points_acked() > 0) first_ack = clock.now();
             }
             const double after = clock.now();
-            if (!host.idle() && after - last_rx > job.reply_timeout_s) {
+            if (host.acknowledged() != last_acked) {
+                last_acked = host.acknowledged();
+                waiting_since = after;
+            }
+            // Silence is judged by acknowledgements, not by any byte: a device that keeps reporting but
+            // accepts nothing is as stuck as a mute one.
+            if (!host.idle() && after - waiting_since > job.reply_timeout_s) {
                 char msg[200];
-                std::snprintf(msg, sizeof msg, "the arm stopped answering: nothing received for %.1f s (%zu set-point(s) awaiting acknowledgement)",
-                              after - last_rx, host.queued() - host.acknowledged());
+                std::snprintf(msg, sizeof msg, "the arm stopped answering: no acknowledgement for %.1f s (%zu message(s) awaiting one)",
+                              after - waiting_since, host.queued() - host.acknowledged());
                 throw link::LinkTimeout(kept(msg));
             }
             if (hooks.progress && after - last_progress >= 0.1) {
                 last_progress = after;
                 PlotProgress p;
                 p.total = job.lines.size();
-                p.acked = std::min(host.acknowledged(), job.lines.size());
+                p.acked = std::min(set_points_acked(), job.lines.size());
                 const double done_t = p.acked ? points[p.acked - 1].t_us * 1e-6 : 0.0;
                 p.fraction = job.estimated_s > 0 ? std::min(1.0, done_t / job.estimated_s) : 0.0;
                 p.eta_s = std::max(0.0, job.estimated_s - done_t);
@@ -122,13 +209,14 @@ SetpointPlotResult plot_setpoints(Transport& t, const Clock& clock, const Setpoi
                 hooks.progress(p);
             }
             // Done when everything is acknowledged and the last set-point's time has passed on the device.
-            if (enqueued == points.size() && host.idle() && first_ack >= 0 && after >= first_ack + job.start_delay_s + end_t) break;
+            if (ready && enqueued == points.size() && host.idle() && first_ack >= 0 && after >= first_ack + job.start_delay_s + end_t) break;
         }
     } catch (const TransportClosed& e) {
         throw TransportClosed(kept(e.what()));
     }
+    result.lead_s = lead_s;
     result.lines_sent = std::min(enqueued, job.lines.size());
-    result.ok = std::min(host.acknowledged(), job.lines.size());
+    result.ok = std::min(set_points_acked(), job.lines.size());
     result.duration_s = clock.now() - t0;
     result.aborted = aborted;
     result.link = host.stats();

@@ -161,7 +161,9 @@ static uint16_t joint_ticks(const arm_servo_cal* c, int32_t q) {
     return (uint16_t)p;
 }
 
-static const arm_servo_cal cal[ARM_JOINTS] = {ARM_CAL_Q1, ARM_CAL_Q2};
+/* The calibration in use: the build's defaults until the host sends the machine profile's (DL_MSG_CONFIG). */
+static arm_servo_cal cal[ARM_JOINTS] = {ARM_CAL_Q1, ARM_CAL_Q2};
+static uint16_t pen_up_us = ARM_PEN_UP_US, pen_down_us = ARM_PEN_DOWN_US;
 
 /* --- Protocol -------------------------------------------------------------------------------- */
 static dl_device link;
@@ -188,6 +190,51 @@ static void send_hello(void) {
     send_report(p, sizeof p, link.expected_seq);
 }
 
+/* The calibration as the host's config message encodes it (pulses in 0.5 µs units = Timer1 ticks). */
+static void current_config(dl_config* c) {
+    for (uint8_t j = 0; j < ARM_JOINTS; ++j) {
+        c->joint[j].q0 = (int32_t)cal[j].a0;
+        c->joint[j].pulse0 = (uint16_t)cal[j].p0;
+        c->joint[j].q1 = (int32_t)cal[j].a1;
+        c->joint[j].pulse1 = (uint16_t)cal[j].p1;
+        c->joint[j].pulse_min = (uint16_t)cal[j].min_ticks;
+        c->joint[j].pulse_max = (uint16_t)cal[j].max_ticks;
+    }
+    c->pen_up = (uint16_t)(pen_up_us * 2u);
+    c->pen_down = (uint16_t)(pen_down_us * 2u);
+}
+
+/* Applies a calibration (refused unless its pulses fit the servo period and the pen timer) and
+ * answers with the CRC of what is now held, so the host can check it arrived intact. */
+static void apply_config(const uint8_t* payload, size_t n) {
+    dl_config c;
+    uint8_t status = 1;
+    if (dl_config_decode(payload, n, &c) && c.pen_up / 16u < 255u && c.pen_down / 16u < 255u && c.pen_up >= 16u && c.pen_down >= 16u) {
+        status = 0;
+        for (uint8_t j = 0; j < ARM_JOINTS; ++j) {
+            if (c.joint[j].pulse_max > ARM_PULSE_MAX_TICKS) status = 1;
+        }
+    }
+    if (status == 0) {
+        for (uint8_t j = 0; j < ARM_JOINTS; ++j) {
+            cal[j].a0 = c.joint[j].q0;
+            cal[j].p0 = c.joint[j].pulse0;
+            cal[j].a1 = c.joint[j].q1;
+            cal[j].p1 = c.joint[j].pulse1;
+            cal[j].min_ticks = c.joint[j].pulse_min;
+            cal[j].max_ticks = c.joint[j].pulse_max;
+        }
+        pen_up_us = (uint16_t)(c.pen_up / 2u);
+        pen_down_us = (uint16_t)(c.pen_down / 2u);
+    }
+    current_config(&c);
+    uint8_t enc[DL_CONFIG_LEN];
+    dl_config_encode(&c, enc, sizeof enc);
+    const uint16_t crc = dl_crc16(enc, sizeof enc, 0xFFFFu);
+    const uint8_t rep[4] = {DL_MSG_CONFIG_ACK, status, (uint8_t)crc, (uint8_t)(crc >> 8)};
+    send_report(rep, sizeof rep, link.expected_seq);
+}
+
 static void handle_bytes(void) {
     /* Flow control: a frame delivers at most one set-point, so bytes wait in the ring while the
      * queue is full (the host's window then stalls on missing acknowledgements). */
@@ -200,17 +247,24 @@ static void handle_bytes(void) {
         dl_device_feed(&link, b, &ev);
         if (ev.deliver) {
             dl_setpoint sp;
-            if (dl_setpoint_decode(ev.payload, ev.payload_len, &sp) && sp.joints >= ARM_JOINTS) q_push(&sp, now);
+            if (dl_setpoint_decode(ev.payload, ev.payload_len, &sp) && sp.joints >= ARM_JOINTS) {
+                q_push(&sp, now);
+            } else if (ev.payload_len == 1 && ev.payload[0] == DL_MSG_HELLO) {
+                send_hello(); /* before the acknowledgement, so the host has it when the ACK arrives */
+            } else if (ev.payload_len > 0 && ev.payload[0] == DL_MSG_CONFIG) {
+                apply_config(ev.payload, ev.payload_len);
+            }
         }
         if (ev.reply_len) uart_write(ev.reply, ev.reply_len);
     }
 }
 
 int main(void) {
-    /* UART 8N1, U2X */
+    /* UART 8N1, U2X. U2X before UBRR: the chip reads U2X live, but simavr (1.6) computes its receiver's
+     * byte time when UBRR is written, and with U2X still clear it would run at half the rate. */
+    UCSR0A = (uint8_t)(1u << U2X0);
     UBRR0H = (uint8_t)(UBRR_VALUE >> 8);
     UBRR0L = (uint8_t)UBRR_VALUE;
-    UCSR0A = (uint8_t)(1u << U2X0);
     UCSR0C = (uint8_t)((1u << UCSZ01) | (1u << UCSZ00));
     UCSR0B = (uint8_t)((1u << RXEN0) | (1u << TXEN0) | (1u << RXCIE0));
 
@@ -218,7 +272,7 @@ int main(void) {
     DDRB = (uint8_t)(DDRB | (1u << PB1) | (1u << PB2) | (1u << PB3));
     OCR1A = joint_ticks(&cal[0], hold_q[0]);
     OCR1B = joint_ticks(&cal[1], hold_q[1]);
-    pen_ticks = (uint8_t)(ARM_PEN_UP_US / 8L);
+    pen_ticks = (uint8_t)(pen_up_us / 8u);
     /* Timer1: mode 14 (fast PWM, TOP = ICR1), non-inverting on OC1A/OC1B, /8 → 0.5 µs ticks, 50 Hz. */
     ICR1 = SERVO_TOP;
     TCCR1A = (uint8_t)((1u << COM1A1) | (1u << COM1B1) | (1u << WGM11));
@@ -248,7 +302,7 @@ int main(void) {
         if (running) sample(next_start - clock0_us);
         const uint16_t a = joint_ticks(&cal[0], hold_q[0]);
         const uint16_t b = joint_ticks(&cal[1], hold_q[1]);
-        pen_ticks = (uint8_t)((hold_pen ? ARM_PEN_DOWN_US : ARM_PEN_UP_US) / 8L - 1L); /* CTC: N + 1 ticks */
+        pen_ticks = (uint8_t)((hold_pen ? pen_down_us : pen_up_us) / 8u - 1u); /* CTC: N + 1 ticks */
         /* Write OCR1x once this period's pulses have ended. The hardware double-buffers them anyway, but
          * simavr (1.6) applies a fast-PWM compare write at once and would cut the running pulse short. */
         while (TCNT1 < (uint16_t)(PULSE_END_TICKS) && periods == seen) handle_bytes();

@@ -171,3 +171,45 @@ int dl_executed_decode(const uint8_t* payload, size_t n, dl_executed* e) {
     e->free_slots = payload[5];
     return 1;
 }
+
+static void put_u16(uint8_t* o, uint16_t v) {
+    o[0] = (uint8_t)v;
+    o[1] = (uint8_t)(v >> 8);
+}
+static uint16_t get_u16(const uint8_t* i) { return (uint16_t)((uint16_t)i[0] | (uint16_t)((uint16_t)i[1] << 8)); }
+
+size_t dl_config_encode(const dl_config* c, uint8_t* out, size_t cap) {
+    if (cap < DL_CONFIG_LEN) return 0;
+    out[0] = DL_MSG_CONFIG;
+    uint8_t* o = out + 1;
+    for (uint8_t j = 0; j < DL_CONFIG_JOINTS; ++j, o += 16) {
+        const dl_servo_cal* s = &c->joint[j];
+        put_u32(o, (uint32_t)s->q0);
+        put_u16(o + 4, s->pulse0);
+        put_u32(o + 6, (uint32_t)s->q1);
+        put_u16(o + 10, s->pulse1);
+        put_u16(o + 12, s->pulse_min);
+        put_u16(o + 14, s->pulse_max);
+    }
+    put_u16(o, c->pen_up);
+    put_u16(o + 2, c->pen_down);
+    return DL_CONFIG_LEN;
+}
+
+int dl_config_decode(const uint8_t* payload, size_t n, dl_config* c) {
+    if (n != DL_CONFIG_LEN || payload[0] != DL_MSG_CONFIG) return 0;
+    const uint8_t* i = payload + 1;
+    for (uint8_t j = 0; j < DL_CONFIG_JOINTS; ++j, i += 16) {
+        dl_servo_cal* s = &c->joint[j];
+        s->q0 = (int32_t)get_u32(i);
+        s->pulse0 = get_u16(i + 4);
+        s->q1 = (int32_t)get_u32(i + 6);
+        s->pulse1 = get_u16(i + 10);
+        s->pulse_min = get_u16(i + 12);
+        s->pulse_max = get_u16(i + 14);
+        if (s->q0 == s->q1 || s->pulse_min >= s->pulse_max || s->pulse0 == s->pulse1) return 0;
+    }
+    c->pen_up = get_u16(i);
+    c->pen_down = get_u16(i + 2);
+    return 1;
+}

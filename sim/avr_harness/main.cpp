@@ -3,14 +3,25 @@
 // bytes paced at the wire's baud rate, and logs the pulses on PB1/PB2/PB3 (the arm firmware's q1, q2
 // and pen servos) to a CSV: `t_s,pin,width_us` (t_s the rising edge in simulated time).
 //
-//   ductus-avr-harness FIRMWARE.elf --pulses OUT.csv [--baud 115200]
+//   ductus-avr-harness FIRMWARE.elf --pulses OUT.csv [--baud 115200] [--wire-buffer 128]
+//                      [--drop P] [--corrupt P] [--duplicate P] [--seed N] [--disconnect AT_S,FOR_S]
 // prints the pty's path on its first line, runs until SIGTERM/SIGINT, then prints a JSON summary.
+//
+// The wire: bytes from the host reach the UART one every 10 bit times (8N1) at the baud rate, with no
+// flow control, as on an Arduino: when the firmware leaves them unread, the UART overruns and drops
+// them. Before the wire sits a bounded buffer (a USB-serial adapter's, 128 bytes by default): the
+// harness reads the pty only while it has room, so a host that writes faster than the line carries
+// waits in the kernel's pty buffer and its write() blocks, as with a real port.
+// Faults (per byte, both directions, from a seeded generator): --drop P loses a byte, --corrupt P
+// flips one of its bits, --duplicate P sends it twice; --disconnect AT,FOR cuts the line both ways
+// for FOR seconds from AT seconds of simulated time (the firmware keeps running).
 #include <fcntl.h>
 #include <poll.h>
 #include <signal.h>
 #include <termios.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <csignal>
@@ -31,6 +42,10 @@ extern "C" {
 
 namespace {
 
+constexpr const char* kUsage =
+    "usage: ductus-avr-harness FIRMWARE.elf --pulses OUT.csv [--baud N] [--wire-buffer BYTES] [--drop P] [--corrupt P]\n"
+    "                          [--duplicate P] [--seed N] [--disconnect AT_S,FOR_S]\n";
+
 volatile std::sig_atomic_t g_stop = 0;
 void on_signal(int /*sig*/) { g_stop = 1; }
 
@@ -48,26 +63,80 @@ struct Harness {
     long pulses = 0;
     long bytes_in = 0;
     long bytes_out = 0;
+    long overruns = 0;       // byte slots simavr's receiver FIFO was full (XOFF)
+    std::size_t wire_buffer = 128;
+    // Faults
+    double p_drop = 0, p_corrupt = 0, p_duplicate = 0;
+    double cut_at_s = -1, cut_for_s = 0;
+    std::uint64_t rng = 0x9E3779B97F4A7C15ULL;
+    long dropped = 0, corrupted = 0, duplicated = 0, cut = 0;
 };
 
 Harness g;  // simavr's callbacks carry a void*, but one harness per process keeps them simple
 
+double uniform() {  // xorshift64*: deterministic for a seed
+    g.rng ^= g.rng >> 12;
+    g.rng ^= g.rng << 25;
+    g.rng ^= g.rng >> 27;
+    return static_cast<double>((g.rng * 0x2545F4914F6CDD1DULL) >> 11) * 0x1.0p-53;
+}
+
+bool line_cut() {
+    const double t = static_cast<double>(g.avr->cycle) / static_cast<double>(g.avr->frequency);
+    return g.cut_at_s >= 0 && t >= g.cut_at_s && t < g.cut_at_s + g.cut_for_s;
+}
+
+/// A byte through the faulty wire: how many copies arrive (0, 1 or 2), possibly with a bit flipped.
+int through_wire(std::uint8_t& b) {
+    if (line_cut()) {
+        ++g.cut;
+        return 0;
+    }
+    if (g.p_drop > 0 && uniform() < g.p_drop) {
+        ++g.dropped;
+        return 0;
+    }
+    if (g.p_corrupt > 0 && uniform() < g.p_corrupt) {
+        b = static_cast<std::uint8_t>(b ^ (1u << static_cast<unsigned>(uniform() * 8.0)));
+        ++g.corrupted;
+    }
+    if (g.p_duplicate > 0 && uniform() < g.p_duplicate) {
+        ++g.duplicated;
+        return 2;
+    }
+    return 1;
+}
+
 void uart_out(avr_irq_t* /*irq*/, uint32_t value, void* /*param*/) {
-    g.to_host.push_back(static_cast<std::uint8_t>(value));
     ++g.bytes_out;
+    auto b = static_cast<std::uint8_t>(value);
+    for (int n = through_wire(b); n > 0; --n) g.to_host.push_back(b);
 }
 void uart_xon(avr_irq_t* /*irq*/, uint32_t /*value*/, void* /*param*/) { g.uart_ready = true; }
 void uart_xoff(avr_irq_t* /*irq*/, uint32_t /*value*/, void* /*param*/) { g.uart_ready = false; }
 
 // One byte onto the wire every 10 bit times (8N1), as a real serial line delivers them.
+// simavr's receiver paces itself from UBRR and holds a 64-byte FIFO; it says XOFF when that is full.
+// Its pacing and ours at the nominal baud differ slightly (UBRR 16 with U2X is 117647 baud), so a byte
+// waits in the adapter's buffer for XON rather than being counted as a chip overrun that the real
+// UART, drained by the firmware's RX interrupt, would not have.
 avr_cycle_count_t feed_byte(avr_t* avr, avr_cycle_count_t /*when*/, void* /*param*/) {
-    if (g.to_avr.empty() || !g.uart_ready) {
+    if (g.to_avr.empty()) {
         g.byte_timer_armed = false;
         return 0;
     }
-    avr_raise_irq(avr_io_getirq(avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_INPUT), g.to_avr.front());
+    if (!g.uart_ready) {
+        ++g.overruns;  // counted as "xoff_waits": byte slots the receiver could not take
+        return avr->cycle + g.cycles_per_byte;
+    }
+    std::uint8_t b = g.to_avr.front();
     g.to_avr.pop_front();
     ++g.bytes_in;
+    const int copies = through_wire(b);
+    if (copies > 0) {
+        avr_raise_irq(avr_io_getirq(avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_INPUT), b);
+        if (copies == 2) g.to_avr.push_front(b);  // the duplicate takes the next slot on the wire
+    }
     return avr->cycle + g.cycles_per_byte;
 }
 
@@ -125,15 +194,31 @@ int main(int argc, char** argv) {
             csv_path = argv[++i];
         } else if (a == "--baud" && i + 1 < argc) {
             baud = std::strtol(argv[++i], nullptr, 10);
+        } else if (a == "--wire-buffer" && i + 1 < argc) {
+            g.wire_buffer = static_cast<std::size_t>(std::max(1L, std::strtol(argv[++i], nullptr, 10)));
+        } else if (a == "--drop" && i + 1 < argc) {
+            g.p_drop = std::strtod(argv[++i], nullptr);
+        } else if (a == "--corrupt" && i + 1 < argc) {
+            g.p_corrupt = std::strtod(argv[++i], nullptr);
+        } else if (a == "--duplicate" && i + 1 < argc) {
+            g.p_duplicate = std::strtod(argv[++i], nullptr);
+        } else if (a == "--seed" && i + 1 < argc) {
+            g.rng = 0x9E3779B97F4A7C15ULL ^ std::strtoull(argv[++i], nullptr, 10);
+            if (g.rng == 0) g.rng = 1;
+        } else if (a == "--disconnect" && i + 1 < argc) {
+            if (std::sscanf(argv[++i], "%lf,%lf", &g.cut_at_s, &g.cut_for_s) != 2 || g.cut_at_s < 0 || g.cut_for_s <= 0) {
+                std::fprintf(stderr, "avr-harness: --disconnect wants AT_S,FOR_S (both positive), not '%s'\n", argv[i]);
+                return 2;
+            }
         } else if (elf.empty() && !a.starts_with("-")) {
             elf = a;
         } else {
-            std::fprintf(stderr, "usage: ductus-avr-harness FIRMWARE.elf --pulses OUT.csv [--baud N]\n");
+            std::fprintf(stderr, "avr-harness: unknown or incomplete option '%s'\n%s", a.c_str(), kUsage);
             return 2;
         }
     }
     if (elf.empty() || csv_path.empty() || baud <= 0) {
-        std::fprintf(stderr, "usage: ductus-avr-harness FIRMWARE.elf --pulses OUT.csv [--baud N]\n");
+        std::fprintf(stderr, "%s", kUsage);
         return 2;
     }
     // simavr prints "Loaded …" on stdout while loading: send it to stderr, so that the pty path is
@@ -205,20 +290,24 @@ int main(int argc, char** argv) {
         const double wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
         const int wait_ms = sim_s > wall_s ? static_cast<int>((sim_s - wall_s) * 1000.0) : 0;
         if (sim_s < wall_s - 0.01) ++lag_slices;
-        pollfd pfd{g.master, POLLIN, 0};
+        // Read the pty only while the adapter's buffer has room; otherwise just keep time.
+        const std::size_t room = g.to_avr.size() < g.wire_buffer ? g.wire_buffer - g.to_avr.size() : 0;
+        pollfd pfd{g.master, static_cast<short>(room > 0 ? POLLIN : 0), 0};
         if (::poll(&pfd, 1, wait_ms) > 0 && (pfd.revents & POLLIN) != 0) {
             std::array<std::uint8_t, 512> buf{};
-            const ssize_t n = ::read(g.master, buf.data(), buf.size());
+            const ssize_t n = ::read(g.master, buf.data(), std::min(room, buf.size()));
             if (n > 0) g.to_avr.insert(g.to_avr.end(), buf.begin(), buf.begin() + n);
         } else if (wait_ms > 0) {
-            std::this_thread::sleep_for(std::chrono::microseconds(200));  // EIO/HUP with no client: do not spin
+            std::this_thread::sleep_for(std::chrono::microseconds(200));  // HUP with no client: do not spin
         }
         arm_feed();
     }
     std::fflush(g.csv);
     std::fclose(g.csv);
-    std::printf("{\"sim_s\":%.6f,\"bytes_in\":%ld,\"bytes_out\":%ld,\"pulses\":%ld,\"lag_slices\":%ld,\"state\":%d}\n",
-                static_cast<double>(g.avr->cycle) / 16e6, g.bytes_in, g.bytes_out, g.pulses, lag_slices, state);
+    std::printf("{\"sim_s\":%.6f,\"bytes_in\":%ld,\"bytes_out\":%ld,\"pulses\":%ld,\"lag_slices\":%ld,\"state\":%d,"
+                "\"xoff_waits\":%ld,\"dropped\":%ld,\"corrupted\":%ld,\"duplicated\":%ld,\"cut\":%ld}\n",
+                static_cast<double>(g.avr->cycle) / 16e6, g.bytes_in, g.bytes_out, g.pulses, lag_slices, state, g.overruns,
+                g.dropped, g.corrupted, g.duplicated, g.cut);
     std::fflush(stdout);
     avr_terminate(g.avr);
     ::close(g.master);

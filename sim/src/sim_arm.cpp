@@ -154,7 +154,9 @@ void ArmFramedProtocol::on_bytes(std::string_view bytes, double now, ArmCore& co
                 // The frame is already acknowledged by sequence, so a full queue can only drop it;
                 // the queue of the framed arm is sized for the host's window.
                 if (!core.push(a, now)) ++refused_;
-            } else {
+            } else if (!(ev.payload_len > 0 && (ev.payload[0] == DL_MSG_HELLO || ev.payload[0] == DL_MSG_CONFIG))) {
+                // A hello request or a calibration is acknowledged and needs nothing here: the simulated
+                // arm's joints are ideal (the AVR firmware answers both, firmware/arm).
                 ++refused_;
             }
         }

@@ -380,7 +380,13 @@ void run_plot(const PlotOptions& o) {
         const drivers::SetpointPlotResult sr = drivers::plot_setpoints(*c.transport, c.clock(), job, hooks);
         r = sr;
         link_json = {{"frames_sent", sr.link.frames_sent}, {"retransmissions", sr.link.retransmissions},
-                     {"naks", sr.link.naks}, {"bad_frames", sr.link.bad_frames}};
+                     {"naks", sr.link.naks}, {"bad_frames", sr.link.bad_frames},
+                     {"retransmit_timeout_s", sr.retransmit_timeout_s}, {"lead_s", sr.lead_s},
+                     {"calibration_checked", sr.calibration_checked}, {"executed", sr.executed}};
+        if (sr.hello) {
+            link_json["firmware"] = {{"name", sr.hello->firmware}, {"protocol", sr.hello->protocol},
+                                     {"joints", sr.hello->joints}, {"queue_capacity", sr.hello->queue_capacity}};
+        }
     } else if (program.protocol == "ebb") {
         drivers::EbbPlotJob job;
         job.lines = program.lines;

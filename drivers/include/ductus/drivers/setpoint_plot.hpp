@@ -23,11 +23,23 @@ struct SetpointPlotJob {
     std::vector<std::string> lines;     ///< set-points, format_setpoint_line()
     double estimated_s = 0;
     link::SetpointLinkOptions link;
-    /// Bytes per second the line carries (baud / 10; 0 = unknown). The retransmit timeout is kept at
-    /// least twice the time a full window takes on the wire, so a slow line is not mistaken for a loss
-    /// (spurious go-back-N rewinds would only add to the backlog).
+    /// Bytes per second the line carries (baud / 10; 0 = unknown: link.retransmit_timeout_s as given).
+    /// Known, the retransmit timeout is derived from it: twice the wire time of a full window of
+    /// set-point frames and one acknowledgement, plus `scheduling_margin_s` for the two ends' latency
+    /// (a USB-serial adapter's, the OS's), so a slow line is never mistaken for a loss (spurious
+    /// go-back-N rewinds would only add to the backlog).
     double wire_bytes_per_s = 0;
+    double scheduling_margin_s = 0.02;
     double lead_s = 0.5;                ///< send each set-point this long before its time stamp
+    /// Ask the device who it is first (a DL_MSG_HELLO message): firmware that answers reports its
+    /// protocol version, joint count and queue capacity, and the lead is then capped so that the
+    /// set-points it holds never exceed 80 % of its queue. A device that only acknowledges (the
+    /// in-process simulator) keeps the lead as given.
+    bool handshake = true;
+    /// Calibration to send after the handshake (a DL_MSG_CONFIG payload, framing.h; empty: none).
+    /// A device that said hello must echo its CRC-16 in a DL_MSG_CONFIG_ACK report, or the plot is
+    /// refused before the first set-point.
+    std::vector<std::uint8_t> config;
     double start_delay_s = 0.05;        ///< the device starts its program clock this long after the first set-point
     double reply_timeout_s = 5.0;       ///< frames un-acknowledged and nothing received this long → LinkTimeout
     double poll_s = 0.002;
@@ -35,9 +47,25 @@ struct SetpointPlotJob {
     JournalHeader header;
 };
 
+/// What a device said in its hello report (framing.h, DL_MSG_HELLO).
+struct ArmHello {
+    int protocol = 0;
+    int joints = 0;
+    int queue_capacity = 0;
+    std::string firmware;
+};
+
 struct SetpointPlotResult : PlotResult {
     link::SetpointLinkStats link;
+    std::optional<ArmHello> hello;       ///< when the device answered the handshake
+    bool calibration_checked = false;    ///< the device echoed the calibration's CRC
+    double retransmit_timeout_s = 0;     ///< as used
+    double lead_s = 0;                   ///< as used
+    long executed = -1;                  ///< the last executed-index report (−1: none)
 };
+
+/// The retransmit timeout for a window of two-joint set-point frames on a line of this many bytes/s.
+double derived_retransmit_timeout(std::size_t window, double wire_bytes_per_s, double margin_s);
 
 /// Streams the job. A vanished device throws TransportClosed, a silent one LinkTimeout (journal kept).
 SetpointPlotResult plot_setpoints(Transport& transport, const Clock& clock, const SetpointPlotJob& job, const PlotHooks& hooks = {});

@@ -116,6 +116,37 @@ size_t dl_executed_encode(const dl_executed* e, uint8_t* out, size_t cap);
 /* Returns 1 on success, 0 if the payload is not an executed report. */
 int dl_executed_decode(const uint8_t* payload, size_t n, dl_executed* e);
 
+/* Handshake and calibration (host → device messages, sequenced like set-points):
+ *  hello request: the single byte DL_MSG_HELLO. Firmware that knows it answers with its hello report
+ *            (above) before the acknowledgement.
+ *  config:   DL_MSG_CONFIG, then per joint (DL_CONFIG_JOINTS): i32 q0, u16 pulse0, i32 q1, u16 pulse1,
+ *            u16 pulse_min, u16 pulse_max (joints in micro-units, pulses in 0.5 µs units; the slope's sign
+ *            is the direction), then u16 pen-up and u16 pen-down pulses (0.5 µs units). 37 bytes.
+ *  config ack (device → host report): DL_MSG_CONFIG_ACK, u8 status (0 applied, 1 refused: a bad
+ *            calibration), u16 CRC-16 of the config payload re-encoded from what the device now holds. */
+#define DL_MSG_CONFIG 0x02u
+#define DL_MSG_CONFIG_ACK 0x82u
+#define DL_CONFIG_JOINTS 2u
+#define DL_CONFIG_LEN 37u
+typedef struct dl_servo_cal {
+    int32_t q0;
+    uint16_t pulse0;
+    int32_t q1;
+    uint16_t pulse1;
+    uint16_t pulse_min;
+    uint16_t pulse_max;
+} dl_servo_cal;
+typedef struct dl_config {
+    dl_servo_cal joint[DL_CONFIG_JOINTS];
+    uint16_t pen_up;
+    uint16_t pen_down;
+} dl_config;
+/* Returns DL_CONFIG_LEN, 0 if out is too small. */
+size_t dl_config_encode(const dl_config* c, uint8_t* out, size_t cap);
+/* Returns 1 when the payload is a config message whose calibration is usable (per joint q0 ≠ q1,
+ * pulse0 ≠ pulse1, pulse_min < pulse_max), 0 otherwise. */
+int dl_config_decode(const uint8_t* payload, size_t n, dl_config* c);
+
 #ifdef __cplusplus
 }
 #endif
