@@ -78,3 +78,16 @@ if(DUCTUS_SANITIZE)
   set_tests_properties("install: the Debian package, unpacked into a scratch root, runs on its own data"
     "install: an external CMake project finds, links and runs the installed libraries" PROPERTIES DISABLED TRUE)
 endif()
+
+# The ATmega328P arm firmware under simavr (issue 22): only when both the firmware (avr-gcc) and
+# the harness (libsimavr-dev) are built. ctest label "avr" (ctest -L avr, or -LE avr to leave it out).
+if(TARGET ductus-avr-harness AND TARGET ductus_arm_firmware)
+  add_executable(test_avr avr/test_avr_firmware.cpp $<TARGET_OBJECTS:ductus_test_main>)
+  target_include_directories(test_avr PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/firmware/arm)
+  target_link_libraries(test_avr PRIVATE ductus_options Catch2::Catch2 nlohmann_json::nlohmann_json)
+  target_compile_definitions(test_avr PRIVATE DUCTUS_BINARY="$<TARGET_FILE:ductus>"
+    DUCTUS_AVR_HARNESS="$<TARGET_FILE:ductus-avr-harness>" DUCTUS_ARM_ELF="${DUCTUS_ARM_ELF}"
+    DUCTUS_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+  add_dependencies(test_avr ductus ductus-avr-harness ductus_arm_firmware)
+  catch_discover_tests(test_avr TEST_PREFIX "avr: " PROPERTIES TIMEOUT 120 LABELS avr)
+endif()

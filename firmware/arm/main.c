@@ -3,7 +3,9 @@
  * 115200 baud, a set-point queue, joint interpolation at the 50 Hz servo update, and servo pulses:
  *   q1  OC1A = PB1 (Arduino D9)   Timer1 fast PWM, TOP = ICR1, 0.5 µs per tick
  *   q2  OC1B = PB2 (Arduino D10)  same timer, same period
- *   pen PB3 (Arduino D11)         raised at Timer1's overflow, lowered by Timer2's compare match
+ *   pen PD7 (Arduino D7)          raised at Timer1's overflow, lowered by Timer2's compare match
+ * The pen sits on port D so that its software pulse never writes PORTB, whose joint pins belong to
+ * the timer (simavr reports a PORTB write on every pin of the port, hardware-driven or not).
  * The pen needs only two positions, so 8 µs steps from Timer2 are plenty, and both joints keep the
  * timer with the fine resolution. See firmware/arm/README.md. */
 #include <avr/interrupt.h>
@@ -71,7 +73,7 @@ static volatile uint8_t pen_ticks; /* Timer2 ticks of the pen pulse starting at 
 ISR(TIMER1_OVF_vect) {
     periods++;
     /* The pen pulse: high now, low at Timer2's compare match (CTC, /128 = 8 µs per tick). */
-    PORTB = (uint8_t)(PORTB | (1u << PB3));
+    PORTD = (uint8_t)(PORTD | (1u << PD7));
     TCNT2 = 0;
     OCR2A = pen_ticks;
     TIFR2 = (uint8_t)(1u << OCF2A);
@@ -79,7 +81,7 @@ ISR(TIMER1_OVF_vect) {
 }
 
 ISR(TIMER2_COMPA_vect) {
-    PORTB = (uint8_t)(PORTB & ~(1u << PB3));
+    PORTD = (uint8_t)(PORTD & ~(1u << PD7));
     TCCR2B = 0;
 }
 
@@ -269,7 +271,8 @@ int main(void) {
     UCSR0B = (uint8_t)((1u << RXEN0) | (1u << TXEN0) | (1u << RXCIE0));
 
     /* Servo outputs */
-    DDRB = (uint8_t)(DDRB | (1u << PB1) | (1u << PB2) | (1u << PB3));
+    DDRB = (uint8_t)(DDRB | (1u << PB1) | (1u << PB2));
+    DDRD = (uint8_t)(DDRD | (1u << PD7));
     OCR1A = joint_ticks(&cal[0], hold_q[0]);
     OCR1B = joint_ticks(&cal[1], hold_q[1]);
     pen_ticks = (uint8_t)(pen_up_us / 8u);

@@ -1,6 +1,6 @@
 // ductus-avr-harness: runs an AVR firmware ELF (ATmega328P, 16 MHz) under simavr in real time, bridges
 // its UART0 to a pseudo-terminal (raw mode; the host opens the slave with termios like any pty) with
-// bytes paced at the wire's baud rate, and logs the pulses on PB1/PB2/PB3 (the arm firmware's q1, q2
+// bytes paced at the wire's baud rate, and logs the pulses on PB1/PB2/PD7 (the arm firmware's q1, q2
 // and pen servos) to a CSV: `t_s,pin,width_us` (t_s the rising edge in simulated time).
 //
 //   ductus-avr-harness FIRMWARE.elf --pulses OUT.csv [--baud 115200] [--wire-buffer 128]
@@ -146,17 +146,37 @@ void arm_feed() {
     avr_cycle_timer_register(g.avr, g.cycles_per_byte, feed_byte, nullptr);
 }
 
+// The logged pins: q1 (OC1A), q2 (OC1B) and the pen.
+constexpr std::array<std::pair<char, int>, 3> kPins{{{'B', 1}, {'B', 2}, {'D', 7}}};
+
+// Timer1's compare registers in data space (ATmega328P): OCR1A 0x88/0x89, OCR1B 0x8A/0x8B.
+std::uint16_t data16(unsigned lo) { return static_cast<std::uint16_t>(g.avr->data[lo] | (g.avr->data[lo + 1] << 8)); }
+
 void pin_change(avr_irq_t* /*irq*/, uint32_t value, void* param) {
-    const auto pin = static_cast<std::size_t>(reinterpret_cast<std::uintptr_t>(param));
+    const auto pin = static_cast<std::size_t>(reinterpret_cast<std::uintptr_t>(param));  // index into kPins
     const bool level = value != 0;
     if (level == g.high[pin]) return;
     g.high[pin] = level;
+    if (pin < 2) return;  // the joints: see below
+    if (level) {
+        // The joints' hardware PWM. simavr 1.6 keeps the fast-PWM compare times it computed when the
+        // timer was configured, so a later OCR1x write never moves OC1A/OC1B's falling edge on its
+        // pins. The harness therefore emulates the chip's output-compare unit: each period's pulse
+        // starts at BOTTOM with the double-buffered OCR1x latched there and lasts OCR1x + 1 ticks.
+        // BOTTOM is taken from the pen pin, which the firmware raises in Timer1's overflow interrupt
+        // (a few cycles after BOTTOM); the firmware writes OCR1x only later in the period.
+        const double f = static_cast<double>(g.avr->frequency);
+        const double t = static_cast<double>(g.avr->cycle) / f;
+        const double tick_us = 8e6 / f;  // prescaler 8 (the firmware's Timer1 setting)
+        std::fprintf(g.csv, "%.7f,PB1,%.3f\n%.7f,PB2,%.3f\n", t, (data16(0x88) + 1) * tick_us, t, (data16(0x8A) + 1) * tick_us);
+        g.pulses += 2;
+    }
     if (level) {
         g.rise[pin] = g.avr->cycle;
         return;
     }
     const double f = static_cast<double>(g.avr->frequency);
-    std::fprintf(g.csv, "%.7f,PB%zu,%.3f\n", static_cast<double>(g.rise[pin]) / f, pin,
+    std::fprintf(g.csv, "%.7f,P%c%d,%.3f\n", static_cast<double>(g.rise[pin]) / f, kPins[pin].first, kPins[pin].second,
                  static_cast<double>(g.avr->cycle - g.rise[pin]) * 1e6 / f);
     ++g.pulses;
 }
@@ -262,9 +282,9 @@ int main(int argc, char** argv) {
     avr_irq_register_notify(avr_io_getirq(g.avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_OUTPUT), uart_out, nullptr);
     avr_irq_register_notify(avr_io_getirq(g.avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_OUT_XON), uart_xon, nullptr);
     avr_irq_register_notify(avr_io_getirq(g.avr, AVR_IOCTL_UART_GETIRQ('0'), UART_IRQ_OUT_XOFF), uart_xoff, nullptr);
-    for (const std::uintptr_t pin : {1u, 2u, 3u}) {
-        avr_irq_register_notify(avr_io_getirq(g.avr, AVR_IOCTL_IOPORT_GETIRQ('B'), static_cast<int>(pin)), pin_change,
-                                reinterpret_cast<void*>(pin));
+    for (std::uintptr_t i = 0; i < kPins.size(); ++i) {
+        avr_irq_register_notify(avr_io_getirq(g.avr, AVR_IOCTL_IOPORT_GETIRQ(kPins[i].first), kPins[i].second), pin_change,
+                                reinterpret_cast<void*>(i));
     }
     std::signal(SIGTERM, on_signal);
     std::signal(SIGINT, on_signal);

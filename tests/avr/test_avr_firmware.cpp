@@ -1,0 +1,312 @@
+// The ATmega328P arm firmware (firmware/arm) under simavr (sim/avr_harness): `ductus plot` streams a
+// short drawing over the harness's pty, and the servo pulses the harness logged from the pins are
+// judged against the planned set-points (`ductus compile`): every 20 ms update's joint angles (pulse
+// widths through the calibration) within 0.5° of the plan, every pen change within one update
+// period of its planned time, and the same with bytes dropped, corrupted and duplicated on the wire.
+// The harness is a child process stopped by PID; every wait is bounded.
+#include <catch2/catch.hpp>
+
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "support/run_command.hpp"
+
+extern "C" {
+#include "arm_config.h"
+}
+
+namespace {
+
+const std::string kDrawing = std::string(DUCTUS_TEST_DATA_DIR) + "/avr/square.svg";
+constexpr double kPeriodS = ARM_SERVO_PERIOD_US * 1e-6;
+constexpr double kPi = 3.14159265358979323846;
+
+/// The harness in a child process; the pty path is the first line it prints, the JSON summary the last.
+class Harness {
+public:
+    Harness(const std::string& pulses, const std::vector<std::string>& extra) {
+        int out[2];
+        REQUIRE(::pipe(out) == 0);
+        std::vector<std::string> args = {DUCTUS_AVR_HARNESS, DUCTUS_ARM_ELF, "--pulses", pulses};
+        args.insert(args.end(), extra.begin(), extra.end());
+        pid_ = ::fork();
+        REQUIRE(pid_ >= 0);
+        if (pid_ == 0) {
+            ::dup2(out[1], STDOUT_FILENO);
+            ::close(out[0]);
+            ::close(out[1]);
+            const int null = ::open("/dev/null", O_WRONLY);
+            if (null >= 0) ::dup2(null, STDERR_FILENO);
+            std::vector<char*> argv;
+            for (auto& a : args) argv.push_back(a.data());
+            argv.push_back(nullptr);
+            ::execv(argv[0], argv.data());
+            ::_exit(127);
+        }
+        ::close(out[1]);
+        fd_ = out[0];
+        path_ = read_line(10.0);
+    }
+    Harness(const Harness&) = delete;
+    Harness& operator=(const Harness&) = delete;
+    ~Harness() {
+        if (pid_ > 0) {
+            ::kill(pid_, SIGKILL);
+            ::waitpid(pid_, nullptr, 0);
+        }
+        if (fd_ >= 0) ::close(fd_);
+    }
+    [[nodiscard]] const std::string& pty() const { return path_; }
+    /// SIGTERM, the summary, and the exit within 10 s (SIGKILL otherwise).
+    nlohmann::json stop() {
+        ::kill(pid_, SIGTERM);
+        const std::string summary = read_line(10.0);
+        for (int i = 0; i < 1000 && pid_ > 0; ++i) {
+            if (::waitpid(pid_, nullptr, WNOHANG) == pid_) pid_ = -1;
+            else ::usleep(10000);
+        }
+        return nlohmann::json::parse(summary, nullptr, false);
+    }
+
+private:
+    std::string read_line(double timeout_s) {
+        std::string line;
+        const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
+        while (std::chrono::steady_clock::now() < end) {
+            pollfd p{fd_, POLLIN, 0};
+            if (::poll(&p, 1, 50) <= 0) continue;
+            char c = 0;
+            if (::read(fd_, &c, 1) != 1) break;
+            if (c == '\n') return line;
+            line.push_back(c);
+        }
+        return line;
+    }
+    pid_t pid_ = -1;
+    int fd_ = -1;
+    std::string path_;
+};
+
+struct Setpoint {
+    double t, q1, q2;
+    bool pen;
+};
+
+std::vector<Setpoint> read_plan(const std::string& path) {
+    std::ifstream in(path);
+    std::string line;
+    std::getline(in, line);  // header
+    std::vector<Setpoint> v;
+    while (std::getline(in, line)) {
+        Setpoint s{};
+        int pen = 0;
+        if (std::sscanf(line.c_str(), "%lf,%lf,%lf,%d", &s.t, &s.q1, &s.q2, &pen) == 4) {
+            s.pen = pen != 0;
+            v.push_back(s);
+        }
+    }
+    return v;
+}
+
+struct Pulse {
+    double t;
+    double width_us;
+};
+
+std::array<std::vector<Pulse>, 3> read_pulses(const std::string& path) {
+    std::array<std::vector<Pulse>, 3> pins;  // PB1 q1, PB2 q2, PD7 pen
+    std::ifstream in(path);
+    std::string line;
+    std::getline(in, line);
+    while (std::getline(in, line)) {
+        double t = 0, w = 0;
+        char port = 0;
+        int pin = 0;
+        if (std::sscanf(line.c_str(), "%lf,P%c%d,%lf", &t, &port, &pin, &w) != 4) continue;
+        if (port == 'B' && (pin == 1 || pin == 2)) pins[static_cast<std::size_t>(pin - 1)].push_back({t, w});
+        if (port == 'D' && pin == 7) pins[2].push_back({t, w});
+    }
+    return pins;
+}
+
+/// Joint value (rad) from a pulse width through the build's calibration (arm_config.h).
+double joint_from_pulse(const long (&cal)[6], double width_us) {
+    const double ticks = width_us * ARM_TICKS_PER_US - 1.0;  // fast PWM: high for OCR1x + 1 ticks
+    const double q_micro = static_cast<double>(cal[0]) + (ticks - static_cast<double>(cal[1])) *
+                                                             static_cast<double>(cal[2] - cal[0]) / static_cast<double>(cal[3] - cal[1]);
+    return q_micro * 1e-6;
+}
+
+/// The plan at program time t: linear between set-points, held outside.
+Setpoint plan_at(const std::vector<Setpoint>& plan, double t) {
+    if (t <= plan.front().t) return plan.front();
+    if (t >= plan.back().t) return plan.back();
+    const auto it = std::upper_bound(plan.begin(), plan.end(), t, [](double x, const Setpoint& s) { return x < s.t; });
+    const Setpoint& b = *it;
+    const Setpoint& a = *(it - 1);
+    const double f = (t - a.t) / (b.t - a.t);
+    return {t, a.q1 + f * (b.q1 - a.q1), a.q2 + f * (b.q2 - a.q2), a.pen};
+}
+
+struct Verdict {
+    double offset_s = 0;           ///< simulated time of program time 0
+    double worst_joint_deg = 1e9;  ///< over every update inside the program
+    std::size_t updates = 0;
+    double worst_pen_s = 1e9;      ///< pen change: measured − planned (≥ 0: the next update after it)
+    double best_pen_s = -1e9;
+    std::size_t pen_changes_planned = 0, pen_changes_seen = 0;
+    double worst_period_jitter_s = 0;
+};
+
+double worst_joint_error(const std::vector<Setpoint>& plan, const std::vector<Pulse>& p1, const std::vector<Pulse>& p2, double offset,
+                         std::size_t* updates) {
+    static const long cal1[6] = ARM_CAL_Q1;
+    static const long cal2[6] = ARM_CAL_Q2;
+    double worst = 0;
+    std::size_t n = 0;
+    for (std::size_t i = 0; i < std::min(p1.size(), p2.size()); ++i) {
+        const double t = p1[i].t - offset;
+        if (t < plan.front().t || t > plan.back().t) continue;
+        const Setpoint want = plan_at(plan, t);
+        worst = std::max({worst, std::abs(joint_from_pulse(cal1, p1[i].width_us) - want.q1),
+                          std::abs(joint_from_pulse(cal2, p2[i].width_us) - want.q2)});
+        ++n;
+    }
+    if (updates) *updates = n;
+    return worst * 180.0 / kPi;
+}
+
+Verdict judge(const std::vector<Setpoint>& plan, const std::array<std::vector<Pulse>, 3>& pins) {
+    Verdict v;
+    const auto& p1 = pins[0];
+    const auto& p2 = pins[1];
+    const auto& pen = pins[2];
+    REQUIRE(p1.size() > 10);
+    // The device starts its program clock when the first set-point arrives; find that offset from the
+    // pulses: coarse (1 ms) then fine (10 µs), minimising the worst joint error.
+    double best = 1e9, best_off = 0;
+    for (double off = 0; off < p1.back().t - plan.back().t; off += 1e-3) {
+        const double e = worst_joint_error(plan, p1, p2, off, nullptr);
+        if (e < best) best = e, best_off = off;
+    }
+    for (double off = best_off - 1e-3; off <= best_off + 1e-3; off += 1e-5) {
+        const double e = worst_joint_error(plan, p1, p2, off, nullptr);
+        if (e < best) best = e, best_off = off;
+    }
+    v.offset_s = best_off;
+    v.worst_joint_deg = worst_joint_error(plan, p1, p2, best_off, &v.updates);
+    for (std::size_t i = 1; i < p1.size(); ++i) v.worst_period_jitter_s = std::max(v.worst_period_jitter_s, std::abs(p1[i].t - p1[i - 1].t - kPeriodS));
+    // Pen changes: the planned time of each change against the first pulse showing it.
+    const double threshold_us = 0.5 * (ARM_PEN_UP_US + ARM_PEN_DOWN_US);
+    v.worst_pen_s = -1e9;
+    v.best_pen_s = 1e9;
+    for (std::size_t i = 1; i < plan.size(); ++i) {
+        if (plan[i].pen == plan[i - 1].pen) continue;
+        ++v.pen_changes_planned;
+        const double planned = v.offset_s + plan[i].t;
+        for (const Pulse& p : pen) {
+            if (p.t < planned - 3 * kPeriodS) continue;
+            if ((p.width_us > threshold_us) == plan[i].pen) {
+                ++v.pen_changes_seen;
+                v.worst_pen_s = std::max(v.worst_pen_s, p.t - planned);
+                v.best_pen_s = std::min(v.best_pen_s, p.t - planned);
+                break;
+            }
+        }
+    }
+    return v;
+}
+
+struct Run {
+    nlohmann::json plot;
+    nlohmann::json harness;
+    Verdict verdict;
+    double wall_s = 0;
+    std::size_t setpoints = 0;
+};
+
+Run plot_under_emulation(const std::string& machine, const std::vector<std::string>& faults) {
+    ductus::test::TempDir dir;
+    const std::string plan_csv = dir.file("plan.csv");
+    const std::string layout = " --fit page --scale 0.5";
+    const auto c = ductus::test::run_ductus("compile " + kDrawing + " --machine " + machine + layout + " -o " + plan_csv, 60);
+    INFO(c.err);
+    REQUIRE(c.exit_code == 0);
+    const std::vector<Setpoint> plan = read_plan(plan_csv);
+    REQUIRE(plan.size() > 100);
+
+    Run r;
+    r.setpoints = plan.size();
+    const std::string pulses = dir.file("pulses.csv");
+    Harness h(pulses, faults);
+    REQUIRE(h.pty().rfind("/dev/", 0) == 0);
+    const auto start = std::chrono::steady_clock::now();
+    const auto p = ductus::test::run_ductus("plot " + kDrawing + " --machine " + machine + layout + " --port " + h.pty() +
+                                                " --json --no-progress --timeout 3",
+                                            60);
+    r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    ::usleep(300000);  // the last pulses
+    r.harness = h.stop();
+    INFO(p.err);
+    REQUIRE(p.exit_code == 0);
+    r.plot = nlohmann::json::parse(p.out);
+    r.verdict = judge(plan, read_pulses(pulses));
+    return r;
+}
+
+void check(const Run& r, const std::string& what) {
+    const Verdict& v = r.verdict;
+    INFO(what << ": plot " << r.plot.dump() << "\nharness " << r.harness.dump());
+    INFO("offset " << v.offset_s << " s, worst joint error " << v.worst_joint_deg << " deg over " << v.updates << " updates, pen changes "
+                   << v.pen_changes_seen << "/" << v.pen_changes_planned << " within [" << v.best_pen_s << ", " << v.worst_pen_s
+                   << "] s, period jitter " << v.worst_period_jitter_s << " s, wall " << r.wall_s << " s");
+    // Printed for the closing figures.
+    std::printf("[avr] %s: %zu set-points in %.2f s wall (%.0f set-points/s), worst joint error %.4f deg over %zu updates, pen changes "
+                "%zu/%zu at +%.4f…+%.4f s of plan, period jitter %.2e s, link %s, harness %s\n",
+                what.c_str(), r.setpoints, r.wall_s, static_cast<double>(r.setpoints) / r.plot.value("duration_s", 1.0),
+                v.worst_joint_deg, v.updates, v.pen_changes_seen, v.pen_changes_planned, v.best_pen_s, v.worst_pen_s,
+                v.worst_period_jitter_s, r.plot["link"].dump().c_str(), r.harness.dump().c_str());
+    CHECK(r.plot.value("completed", false));
+    CHECK(r.plot.value("ok", std::size_t{0}) == r.setpoints);
+    CHECK(r.harness.value("state", -1) != 7);  // not crashed
+    CHECK(v.updates > 100);
+    CHECK(v.worst_joint_deg <= 0.5);
+    CHECK(v.pen_changes_planned > 0);
+    CHECK(v.pen_changes_seen == v.pen_changes_planned);
+    // A change shows at the first update at or after its time: within one update period, never early.
+    CHECK(v.best_pen_s >= -1e-4);
+    CHECK(v.worst_pen_s <= kPeriodS + 1e-4);
+    CHECK(v.worst_period_jitter_s < 1e-5);
+}
+
+}  // namespace
+
+TEST_CASE("AVR firmware under simavr: ductus plot --machine scara draws on the plan's joints and times", "[avr]") {
+    check(plot_under_emulation("scara", {}), "scara");
+}
+
+TEST_CASE("AVR firmware under simavr: the five-bar preset", "[avr]") {
+    check(plot_under_emulation("fivebar", {}), "fivebar");
+}
+
+TEST_CASE("AVR firmware under simavr: dropped, corrupted and duplicated bytes are survived with nothing lost", "[avr]") {
+    const Run r = plot_under_emulation("scara", {"--drop", "0.0005", "--corrupt", "0.0005", "--duplicate", "0.0005", "--seed", "7"});
+    check(r, "scara with faults");
+    CHECK(r.harness.value("dropped", 0) > 0);
+    CHECK(r.harness.value("corrupted", 0) > 0);
+    CHECK(r.harness.value("duplicated", 0) > 0);
+    CHECK(r.plot["link"].value("retransmissions", 0) > 0);
+}
