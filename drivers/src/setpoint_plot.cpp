@@ -155,8 +155,15 @@ SetpointPlotResult plot_setpoints(Transport& t, const Clock& clock, const Setpoi
                 }
                 t0 = clock.now();  // the program's clock starts with the first set-point
             }
-            // Pace: a set-point goes out `lead_s` before its time on the device's clock.
-            while (ready && enqueued < points.size() && (now - t0) + lead_s >= points[enqueued].t_us * 1e-6) {
+            // Pace: a set-point goes out `lead_s` before its time on the device's clock, and never so
+            // many that the device's queue could overflow: it holds at most what was sent since the last
+            // set-point it reported executed (the reports are stale, so this errs on the safe side).
+            auto device_has_room = [&] {
+                if (!result.hello) return true;
+                const long held = static_cast<long>(enqueued) - std::max(result.executed, -1L);
+                return held < result.hello->queue_capacity - 4;
+            };
+            while (ready && enqueued < points.size() && (now - t0) + lead_s >= points[enqueued].t_us * 1e-6 && device_has_room()) {
                 host.enqueue_setpoint(points[enqueued++]);
             }
             if (host.idle()) {
