@@ -87,7 +87,7 @@ if(TARGET ductus-avr-harness AND TARGET ductus_arm_firmware)
   target_link_libraries(test_avr PRIVATE ductus_options Catch2::Catch2 nlohmann_json::nlohmann_json)
   target_compile_definitions(test_avr PRIVATE DUCTUS_BINARY="$<TARGET_FILE:ductus>"
     DUCTUS_AVR_HARNESS="$<TARGET_FILE:ductus-avr-harness>" DUCTUS_ARM_ELF="${DUCTUS_ARM_ELF}"
-    DUCTUS_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+    DUCTUS_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data" DUCTUS_SOURCE_DATA_DIR="${DUCTUS_SOURCE_DATA_DIR}")
   add_dependencies(test_avr ductus ductus-avr-harness ductus_arm_firmware)
   catch_discover_tests(test_avr TEST_PREFIX "avr: " PROPERTIES TIMEOUT 120 LABELS avr)
 endif()

@@ -277,6 +277,23 @@ MachineProfile machine_from_json(const json& j, std::string_view source) {
     if (const json* s = r.find("setpoints")) {
         Reader sr(*s, source, "setpoints");
         m.setpoints.rate_hz = sr.number("rate_hz", m.setpoints.rate_hz);
+        if (const json* sv = sr.find("servos")) {
+            if (!sv->is_array() || sv->size() != 2) fail(source, "setpoints.servos", "must be an array of exactly two servos (q1, q2)");
+            for (std::size_t i = 0; i < 2; ++i) {
+                Reader vr((*sv)[i], source, "setpoints.servos[" + std::to_string(i) + "]");
+                ServoCalibration c;
+                c.q0 = vr.number("q0", 0, true);
+                c.pulse0_us = vr.number("pulse0_us", 0, true);
+                c.q1 = vr.number("q1", 0, true);
+                c.pulse1_us = vr.number("pulse1_us", 0, true);
+                c.min_us = vr.number("min_us", 0, true);
+                c.max_us = vr.number("max_us", 0, true);
+                vr.finish();
+                m.setpoints.servos.push_back(c);
+            }
+        }
+        m.setpoints.pen_up_us = sr.number("pen_up_us", m.setpoints.pen_up_us);
+        m.setpoints.pen_down_us = sr.number("pen_down_us", m.setpoints.pen_down_us);
         sr.finish();
     }
     if (const json* pg = r.find("page")) {
@@ -392,6 +409,17 @@ void validate(const MachineProfile& m, std::string_view source) {
     if (m.dialect == Dialect::setpoints) {
         const double r = m.setpoints.rate_hz;
         if (!(r >= 1.0 && r <= 10000.0)) fail(source, "setpoints.rate_hz", "must be within 1…10000 Hz, got " + fmt(r));
+        for (std::size_t i = 0; i < m.setpoints.servos.size(); ++i) {
+            const ServoCalibration& c = m.setpoints.servos[i];
+            const std::string f = "setpoints.servos[" + std::to_string(i) + "]";
+            if (c.q0 == c.q1) fail(source, f + ".q1", "must differ from q0 (two known joint values), both are " + fmt(c.q0));
+            if (c.pulse0_us == c.pulse1_us) fail(source, f + ".pulse1_us", "must differ from pulse0_us, both are " + fmt(c.pulse0_us));
+            if (!(c.min_us > 0 && c.min_us < c.max_us && c.max_us < 20000))
+                fail(source, f, "needs 0 < min_us < max_us < 20000 µs, got " + fmt(c.min_us) + " and " + fmt(c.max_us));
+        }
+        for (const auto& [key, v] : {std::pair{"pen_up_us", m.setpoints.pen_up_us}, std::pair{"pen_down_us", m.setpoints.pen_down_us}}) {
+            if (!(v > 0 && v < 20000)) fail(source, std::string("setpoints.") + key, "must be within 0…20000 µs, got " + fmt(v));
+        }
     }
     positive(source, "travel.velocity", m.travel.velocity);
     positive(source, "travel.acceleration", m.travel.acceleration);
@@ -461,6 +489,16 @@ json machine_to_json(const MachineProfile& m) {
     j["ebb"] = {{"microstepping", m.ebb.microstepping}, {"min_move_ms", m.ebb.min_move_ms},
                 {"max_move_ms", m.ebb.max_move_ms}, {"chord_tolerance", m.ebb.chord_tolerance}};
     j["setpoints"] = {{"rate_hz", m.setpoints.rate_hz}};
+    if (!m.setpoints.servos.empty()) {
+        json sv = json::array();
+        for (const ServoCalibration& c : m.setpoints.servos) {
+            sv.push_back({{"q0", c.q0}, {"pulse0_us", c.pulse0_us}, {"q1", c.q1}, {"pulse1_us", c.pulse1_us},
+                          {"min_us", c.min_us}, {"max_us", c.max_us}});
+        }
+        j["setpoints"]["servos"] = sv;
+        j["setpoints"]["pen_up_us"] = m.setpoints.pen_up_us;
+        j["setpoints"]["pen_down_us"] = m.setpoints.pen_down_us;
+    }
     j["travel"] = {{"velocity", m.travel.velocity}, {"acceleration", m.travel.acceleration}};
     j["page"] = {{"y", m.page.y_down ? "down" : "up"}, {"origin", point_json(m.page.origin)}};
     if (m.pen_change.park || !m.pen_change.pens.empty()) {

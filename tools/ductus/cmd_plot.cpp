@@ -9,6 +9,7 @@
 #include <atomic>
 #include <cmath>
 #include <csignal>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -35,6 +36,25 @@
 
 namespace ductus::cli {
 namespace {
+
+/// The machine profile's servo calibration as the firmware's DL_MSG_CONFIG message (framing.h), or
+/// nothing when the profile has none (the firmware keeps its own).
+std::vector<std::uint8_t> servo_config(const motion::MachineProfile& m) {
+    const auto& sp = m.setpoints;
+    if (sp.servos.size() != DL_CONFIG_JOINTS) return {};
+    auto micro = [](double q) { return static_cast<std::int32_t>(std::llround(q * 1e6)); };
+    auto half_us = [](double us) { return static_cast<std::uint16_t>(std::clamp(std::llround(us * 2.0), 0LL, 65535LL)); };
+    dl_config c{};
+    for (std::size_t j = 0; j < DL_CONFIG_JOINTS; ++j) {
+        const motion::ServoCalibration& s = sp.servos[j];
+        c.joint[j] = {micro(s.q0), half_us(s.pulse0_us), micro(s.q1), half_us(s.pulse1_us), half_us(s.min_us), half_us(s.max_us)};
+    }
+    c.pen_up = half_us(sp.pen_up_us);
+    c.pen_down = half_us(sp.pen_down_us);
+    std::vector<std::uint8_t> out(DL_CONFIG_LEN);
+    dl_config_encode(&c, out.data(), out.size());
+    return out;
+}
 
 std::atomic<int> g_sigint{0};
 std::atomic<int> g_sigterm{0};
@@ -375,6 +395,7 @@ void run_plot(const PlotOptions& o) {
         job.estimated_s = program.estimated_s;
         job.reply_timeout_s = o.timeout_s;
         job.wire_bytes_per_s = o.baud / 10.0;
+        job.config = servo_config(m);
         // No journal: a resume could not promise each set-point exactly once (see above).
         journal_path.clear();
         const drivers::SetpointPlotResult sr = drivers::plot_setpoints(*c.transport, c.clock(), job, hooks);

@@ -117,8 +117,24 @@ struct EbbSettings {
     friend bool operator==(const EbbSettings&, const EbbSettings&) = default;
 };
 
+/// A hobby servo's calibration (set-point arms, sent to the firmware at connect): the pulse at two
+/// known joint values (the slope's sign is the direction) and the pulse limits it is never driven beyond.
+struct ServoCalibration {
+    double q0 = 0;          ///< joint value (the actuator's unit) …
+    double pulse0_us = 0;   ///< … and its pulse
+    double q1 = 0;
+    double pulse1_us = 0;
+    double min_us = 0;
+    double max_us = 0;
+    friend bool operator==(const ServoCalibration&, const ServoCalibration&) = default;
+};
+
 struct SetpointSettings {
     double rate_hz = 200.0;  ///< fixed output rate
+    /// Joint servos, one per actuator, or none (the firmware keeps its built-in calibration).
+    std::vector<ServoCalibration> servos;
+    double pen_up_us = 1000;    ///< pen servo pulses (with servos)
+    double pen_down_us = 1600;
     friend bool operator==(const SetpointSettings&, const SetpointSettings&) = default;
 };
 
