@@ -89,5 +89,7 @@ if(TARGET ductus-avr-harness AND TARGET ductus_arm_firmware)
     DUCTUS_AVR_HARNESS="$<TARGET_FILE:ductus-avr-harness>" DUCTUS_ARM_ELF="${DUCTUS_ARM_ELF}"
     DUCTUS_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data" DUCTUS_SOURCE_DATA_DIR="${DUCTUS_SOURCE_DATA_DIR}")
   add_dependencies(test_avr ductus ductus-avr-harness ductus_arm_firmware)
-  catch_discover_tests(test_avr TEST_PREFIX "avr: " PROPERTIES TIMEOUT 120 LABELS avr)
+  # RUN_SERIAL: the emulator must keep real time (about a third of a core); next to other tests on a
+  # small machine it falls behind the host's clock.
+  catch_discover_tests(test_avr TEST_PREFIX "avr: " PROPERTIES TIMEOUT 120 LABELS avr RUN_SERIAL TRUE)
 endif()

@@ -215,8 +215,19 @@ SetpointPlotResult plot_setpoints(Transport& t, const Clock& clock, const Setpoi
                 p.state = aborted ? "stopping" : first_ack < 0 ? "connecting" : "run";
                 hooks.progress(p);
             }
-            // Done when everything is acknowledged and the last set-point's time has passed on the device.
-            if (ready && enqueued == points.size() && host.idle() && first_ack >= 0 && after >= first_ack + job.start_delay_s + end_t) break;
+            // Done when everything is acknowledged and the last set-point's time has passed on the device;
+            // firmware that said hello must also have reported it executed (its clock is its own), which
+            // it does within the reply timeout or the plot ends with a LinkTimeout.
+            if (ready && enqueued == points.size() && host.idle() && first_ack >= 0 && after >= first_ack + job.start_delay_s + end_t) {
+                const long last = static_cast<long>(points.back().index);
+                if (!result.hello || aborted || result.executed >= last) break;
+                if (after >= first_ack + job.start_delay_s + end_t + job.reply_timeout_s) {
+                    char msg[200];
+                    std::snprintf(msg, sizeof msg, "the arm acknowledged every set-point but reported only %ld of %ld executed %.1f s after the last one's time",
+                                  result.executed + 1, last + 1, job.reply_timeout_s);
+                    throw link::LinkTimeout(kept(msg));
+                }
+            }
         }
     } catch (const TransportClosed& e) {
         throw TransportClosed(kept(e.what()));

@@ -200,11 +200,15 @@ Verdict judge(const std::vector<Setpoint>& plan, const std::array<std::vector<Pu
     // The device starts its program clock when the first set-point arrives; find that offset from the
     // pulses: coarse (1 ms) then fine (10 µs), minimising the worst joint error.
     double best = 1e9, best_off = 0;
-    for (double off = 0; off < p1.back().t - plan.back().t; off += 1e-3) {
+    const auto coarse = static_cast<long>((p1.back().t - plan.back().t) / 1e-3);
+    for (long k = 0; k < coarse; ++k) {
+        const double off = static_cast<double>(k) * 1e-3;
         const double e = worst_joint_error(plan, p1, p2, off, nullptr);
         if (e < best) best = e, best_off = off;
     }
-    for (double off = best_off - 1e-3; off <= best_off + 1e-3; off += 1e-5) {
+    const double around = best_off;
+    for (long k = -100; k <= 100; ++k) {
+        const double off = around + static_cast<double>(k) * 1e-5;
         const double e = worst_joint_error(plan, p1, p2, off, nullptr);
         if (e < best) best = e, best_off = off;
     }
@@ -293,6 +297,7 @@ void check(const Run& r, const std::string& what, const Bounds& b = {}) {
     CHECK(r.plot["link"].value("calibration_checked", false));  // the profile's servos, echoed by the firmware
     CHECK(r.plot.value("ok", std::size_t{0}) == r.setpoints);
     CHECK(r.harness.value("state", -1) != 7);  // not crashed
+    CHECK(r.plot["link"].value("executed", -1L) == static_cast<long>(r.setpoints) - 1);  // the device ran the last one
     CHECK(v.updates > 100);
     CHECK(v.worst_joint_deg <= b.joint_deg);
     CHECK(v.pen_changes_planned > 0);
