@@ -59,6 +59,7 @@ add_subdirectory(firmware_link)
 add_subdirectory(drivers)
 add_subdirectory(sim)
 add_subdirectory(tools)
+add_subdirectory(firmware/arm)
 # cmake --install, the CMake package and the Debian packages (docs/install.md).
 include(cmake/DuctusInstall.cmake)
 if(DUCTUS_TESTS)

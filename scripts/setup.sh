@@ -10,6 +10,7 @@ PACKAGES=(
   libserialport-dev libusb-1.0-0-dev libevdev-dev libcpp-httplib-dev
   dpkg-dev  # dpkg-shlibdeps: the Debian package's Depends (cmake/DuctusInstall.cmake)
   hershey-fonts-data umockdev
+  gcc-avr avr-libc simavr libsimavr-dev libelf-dev
 )
 
 missing=()

@@ -98,6 +98,55 @@ size_t dl_setpoint_encode(const dl_setpoint* sp, uint8_t* out, size_t cap);
 /* Returns 1 on success, 0 if the payload is not a well-formed set-point. */
 int dl_setpoint_decode(const uint8_t* payload, size_t n, dl_setpoint* sp);
 
+/* Device reports (payloads of device → host frames, unsequenced; the host keeps them for
+ * take_reports()). Little-endian like the set-point.
+ *  hello:    DL_MSG_HELLO, u8 protocol version, u8 joint count, u8 queue capacity, ASCII firmware name
+ *            (sent once at boot, so a host that listens can tell which firmware it talks to)
+ *  executed: DL_MSG_EXECUTED, u32 index of the last set-point whose time has come on the device, u8 free
+ *            queue slots (sent periodically while a program runs; the basis for resumable arm plots) */
+#define DL_MSG_HELLO 0x80u
+#define DL_MSG_EXECUTED 0x81u
+#define DL_PROTOCOL_VERSION 1u
+typedef struct dl_executed {
+    uint32_t index;
+    uint8_t free_slots;
+} dl_executed;
+/* Returns the encoded length (6), 0 if out is too small. */
+size_t dl_executed_encode(const dl_executed* e, uint8_t* out, size_t cap);
+/* Returns 1 on success, 0 if the payload is not an executed report. */
+int dl_executed_decode(const uint8_t* payload, size_t n, dl_executed* e);
+
+/* Handshake and calibration (host → device messages, sequenced like set-points):
+ *  hello request: the single byte DL_MSG_HELLO. Firmware that knows it answers with its hello report
+ *            (above) before the acknowledgement.
+ *  config:   DL_MSG_CONFIG, then per joint (DL_CONFIG_JOINTS): i32 q0, u16 pulse0, i32 q1, u16 pulse1,
+ *            u16 pulse_min, u16 pulse_max (joints in micro-units, pulses in 0.5 µs units; the slope's sign
+ *            is the direction), then u16 pen-up and u16 pen-down pulses (0.5 µs units). 37 bytes.
+ *  config ack (device → host report): DL_MSG_CONFIG_ACK, u8 status (0 applied, 1 refused: a bad
+ *            calibration), u16 CRC-16 of the config payload re-encoded from what the device now holds. */
+#define DL_MSG_CONFIG 0x02u
+#define DL_MSG_CONFIG_ACK 0x82u
+#define DL_CONFIG_JOINTS 2u
+#define DL_CONFIG_LEN 37u
+typedef struct dl_servo_cal {
+    int32_t q0;
+    uint16_t pulse0;
+    int32_t q1;
+    uint16_t pulse1;
+    uint16_t pulse_min;
+    uint16_t pulse_max;
+} dl_servo_cal;
+typedef struct dl_config {
+    dl_servo_cal joint[DL_CONFIG_JOINTS];
+    uint16_t pen_up;
+    uint16_t pen_down;
+} dl_config;
+/* Returns DL_CONFIG_LEN, 0 if out is too small. */
+size_t dl_config_encode(const dl_config* c, uint8_t* out, size_t cap);
+/* Returns 1 when the payload is a config message whose calibration is usable (per joint q0 ≠ q1,
+ * pulse0 ≠ pulse1, pulse_min < pulse_max), 0 otherwise. */
+int dl_config_decode(const uint8_t* payload, size_t n, dl_config* c);
+
 #ifdef __cplusplus
 }
 #endif
