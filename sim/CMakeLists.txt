@@ -4,7 +4,9 @@ ductus_module(sim PUBLIC_DEPS ductus::firmware_link ductus::motion)
 # Debian's libsimavr-dev is installed.
 pkg_check_modules(SIMAVR IMPORTED_TARGET simavr)
 if(SIMAVR_FOUND)
-  add_executable(ductus-avr-harness avr_harness/main.cpp)
+  # framing.c decodes the firmware's executed reports for the pulse log.
+  add_executable(ductus-avr-harness avr_harness/main.cpp ${PROJECT_SOURCE_DIR}/firmware_link/src/framing.c)
+  target_include_directories(ductus-avr-harness PRIVATE ${PROJECT_SOURCE_DIR}/firmware_link/include)
   target_link_libraries(ductus-avr-harness PRIVATE ductus_options PkgConfig::SIMAVR)
 else()
   message(STATUS "libsimavr-dev not found: ductus-avr-harness is not built")

@@ -111,6 +111,7 @@ static int32_t hold_q[ARM_JOINTS] = {ARM_HOME_Q1, ARM_HOME_Q2};
 static uint8_t hold_pen;
 static uint32_t executed_index;
 static uint8_t executed_valid;
+static uint32_t program_id; /* the host's id of the program executed_index belongs to (DL_MSG_PROGRAM) */
 
 static queued_setpoint* q_at(uint8_t i) { return &queue[(uint8_t)((q_head + i) % ARM_QUEUE_CAPACITY)]; }
 
@@ -171,9 +172,18 @@ static uint16_t pen_up_us = ARM_PEN_UP_US, pen_down_us = ARM_PEN_DOWN_US;
 static dl_device link;
 static uint32_t last_rx_us;
 
+static void send_executed(void) {
+    uint8_t rep[6];
+    const dl_executed e = {executed_index, (uint8_t)(ARM_QUEUE_CAPACITY - q_count)};
+    const size_t n = dl_executed_encode(&e, rep, sizeof rep);
+    send_report(rep, n, link.expected_seq);
+}
+
 static void safe_stop(void) {
-    /* Pen up where the arm stands; forget the program and the link state, so that the next host
-     * starts afresh (sequence 0, a new program clock). */
+    /* Pen up where the arm stands; forget the queue and the link state, so that the next host
+     * starts afresh (sequence 0, a new program clock). What was executed (and of which program) is
+     * kept for a host that resumes; a last executed report says it (lost on a cut line, but harmless). */
+    if (executed_valid) send_executed();
     hold_pen = 0;
     running = 0;
     q_head = 0;
@@ -237,6 +247,24 @@ static void apply_config(const uint8_t* payload, size_t n) {
     send_report(rep, sizeof rep, link.expected_seq);
 }
 
+/* Where the arm stands in which program: the host's basis for a resume. */
+static void send_status(void) {
+    uint8_t rep[DL_STATUS_LEN];
+    const dl_status st = {program_id, (uint8_t)((executed_valid ? DL_STATUS_EXECUTED : 0u) | (running ? DL_STATUS_RUNNING : 0u)),
+                          executed_index};
+    const size_t n = dl_status_encode(&st, rep, sizeof rep);
+    send_report(rep, n, link.expected_seq);
+}
+
+/* A program starts (flags 0: forget what was executed) or continues (DL_PROGRAM_RESUME: keep it when
+ * the id is the one held). */
+static void apply_program(const uint8_t* payload, size_t n) {
+    if (n != DL_PROGRAM_LEN) return;
+    const uint32_t id = (uint32_t)payload[1] | ((uint32_t)payload[2] << 8) | ((uint32_t)payload[3] << 16) | ((uint32_t)payload[4] << 24);
+    if (!((payload[5] & DL_PROGRAM_RESUME) && id == program_id)) executed_valid = 0;
+    program_id = id;
+}
+
 static void handle_bytes(void) {
     /* Flow control: a frame delivers at most one set-point, so bytes wait in the ring while the
      * queue is full (the host's window then stalls on missing acknowledgements). */
@@ -253,8 +281,11 @@ static void handle_bytes(void) {
                 q_push(&sp, now);
             } else if (ev.payload_len == 1 && ev.payload[0] == DL_MSG_HELLO) {
                 send_hello(); /* before the acknowledgement, so the host has it when the ACK arrives */
+                send_status();
             } else if (ev.payload_len > 0 && ev.payload[0] == DL_MSG_CONFIG) {
                 apply_config(ev.payload, ev.payload_len);
+            } else if (ev.payload_len > 0 && ev.payload[0] == DL_MSG_PROGRAM) {
+                apply_program(ev.payload, ev.payload_len);
             }
         }
         if (ev.reply_len) uart_write(ev.reply, ev.reply_len);
@@ -315,10 +346,7 @@ int main(void) {
         sei();
         if (running && executed_valid && --report_countdown == 0) {
             report_countdown = ARM_EXECUTED_EVERY;
-            uint8_t rep[6];
-            const dl_executed e = {executed_index, (uint8_t)(ARM_QUEUE_CAPACITY - q_count)};
-            const size_t n = dl_executed_encode(&e, rep, sizeof rep);
-            send_report(rep, n, link.expected_seq);
+            send_executed();
         }
     }
 }

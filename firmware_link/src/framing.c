@@ -213,3 +213,20 @@ int dl_config_decode(const uint8_t* payload, size_t n, dl_config* c) {
     c->pen_down = get_u16(i + 2);
     return 1;
 }
+
+size_t dl_status_encode(const dl_status* s, uint8_t* out, size_t cap) {
+    if (cap < DL_STATUS_LEN) return 0;
+    out[0] = DL_MSG_STATUS;
+    put_u32(out + 1, s->program_id);
+    out[5] = s->flags;
+    put_u32(out + 6, s->executed);
+    return DL_STATUS_LEN;
+}
+
+int dl_status_decode(const uint8_t* payload, size_t n, dl_status* s) {
+    if (n != DL_STATUS_LEN || payload[0] != DL_MSG_STATUS) return 0;
+    s->program_id = get_u32(payload + 1);
+    s->flags = payload[5];
+    s->executed = get_u32(payload + 6);
+    return 1;
+}

@@ -1,7 +1,9 @@
 // ductus-avr-harness: runs an AVR firmware ELF (ATmega328P, 16 MHz) under simavr in real time, bridges
 // its UART0 to a pseudo-terminal (raw mode; the host opens the slave with termios like any pty) with
 // bytes paced at the wire's baud rate, and logs the pulses on PB1/PB2/PD7 (the arm firmware's q1, q2
-// and pen servos) to a CSV: `t_s,pin,width_us` (t_s the rising edge in simulated time).
+// and pen servos) to a CSV: `t_s,pin,width_us` (t_s the rising edge in simulated time). The same log
+// holds the firmware's executed reports as it transmitted them: `t_s,EXECUTED,index` (the index of the
+// last set-point whose time had come; before the wire, so a cut line hides none of them).
 //
 //   ductus-avr-harness FIRMWARE.elf --pulses OUT.csv [--baud 115200] [--wire-buffer 128]
 //                      [--drop P] [--corrupt P] [--duplicate P] [--seed N] [--disconnect AT_S,FOR_S]
@@ -40,6 +42,8 @@ extern "C" {
 #include <simavr/sim_elf.h>
 }
 
+#include "ductus/firmware_link/framing.h"
+
 namespace {
 
 constexpr const char* kUsage =
@@ -70,6 +74,7 @@ struct Harness {
     double cut_at_s = -1, cut_for_s = 0;
     std::uint64_t rng = 0x9E3779B97F4A7C15ULL;
     long dropped = 0, corrupted = 0, duplicated = 0, cut = 0;
+    dl_parser reports{};  // the firmware's transmitted frames, for the executed reports in the log
 };
 
 Harness g;  // simavr's callbacks carry a void*, but one harness per process keeps them simple
@@ -110,6 +115,14 @@ int through_wire(std::uint8_t& b) {
 void uart_out(avr_irq_t* /*irq*/, uint32_t value, void* /*param*/) {
     ++g.bytes_out;
     auto b = static_cast<std::uint8_t>(value);
+    // The firmware's executed reports, as it sent them (before the wire, so a cut line hides none).
+    if (dl_parser_feed(&g.reports, b) == DL_PARSE_FRAME) {
+        dl_executed e{};
+        if (dl_executed_decode(dl_parser_payload(&g.reports), dl_parser_payload_len(&g.reports), &e) != 0) {
+            std::fprintf(g.csv, "%.7f,EXECUTED,%lu\n", static_cast<double>(g.avr->cycle) / static_cast<double>(g.avr->frequency),
+                         static_cast<unsigned long>(e.index));
+        }
+    }
     for (int n = through_wire(b); n > 0; --n) g.to_host.push_back(b);
 }
 void uart_xon(avr_irq_t* /*irq*/, uint32_t /*value*/, void* /*param*/) { g.uart_ready = true; }
@@ -272,6 +285,7 @@ int main(int argc, char** argv) {
         return 1;
     }
     std::fprintf(g.csv, "t_s,pin,width_us\n");
+    dl_parser_init(&g.reports);
     std::string pty;
     g.master = open_pty(pty);
     if (g.master < 0) {

@@ -3,7 +3,8 @@
 // judged against the planned set-points (`ductus compile`): every 20 ms update's joint angles (pulse
 // widths through the calibration) within 0.5° of the plan, every pen change within one update
 // period of its planned time, and the same with bytes dropped, corrupted and duplicated on the wire.
-// The harness is a child process stopped by PID; every wait is bounded.
+// A plot cut off by a disconnect resumes (`ductus plot --resume`) from the set-point after the last one
+// the firmware reports executed. The harness is a child process stopped by PID; every wait is bounded.
 #include <catch2/catch.hpp>
 
 #include <fcntl.h>
@@ -14,6 +15,7 @@
 
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <cstdlib>
 #include <fstream>
@@ -188,6 +190,9 @@ double worst_joint_error(const std::vector<Setpoint>& plan, const std::vector<Pu
         ++n;
     }
     if (updates) *updates = n;
+    // An offset that leaves most of the plan without updates fits nothing (it would "win" with few).
+    const double expected = (plan.back().t - plan.front().t) / kPeriodS;
+    if (static_cast<double>(n) < 0.9 * expected) return 1e9;
     return worst * 180.0 / kPi;
 }
 
@@ -261,7 +266,7 @@ Run plot_under_emulation(const std::string& machine, const std::vector<std::stri
     REQUIRE(h.pty().rfind("/dev/", 0) == 0);
     const auto start = std::chrono::steady_clock::now();
     const auto p = ductus::test::run_ductus("plot " + kDrawing + " --machine " + machine + layout + " --port " + h.pty() +
-                                                " --json --no-progress --timeout 3",
+                                                " --json --no-progress --timeout 3 --journal " + dir.file("plot.journal"),
                                             60);
     r.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     ::usleep(300000);  // the last pulses
@@ -338,10 +343,136 @@ TEST_CASE("AVR firmware under simavr: a calibration the firmware cannot drive is
     std::ofstream(path) << profile.dump();
     Harness h(dir.file("pulses.csv"), {});
     const auto p = ductus::test::run_ductus("plot " + kDrawing + " --machine " + path + " --fit page --scale 0.5 --port " + h.pty() +
-                                                " --json --no-progress --timeout 3",
+                                                " --json --no-progress --timeout 3 --journal " + dir.file("plot.journal"),
                                             30);
     const nlohmann::json summary = h.stop();
     INFO(p.err);
     CHECK(p.exit_code != 0);
     CHECK_THAT(p.err, Catch::Contains("refused the machine profile's servo calibration"));
+}
+
+namespace {
+
+/// The firmware's executed reports from the harness's log (`t_s,EXECUTED,index`), in order.
+std::vector<std::pair<double, long>> read_executed(const std::string& path) {
+    std::ifstream in(path);
+    std::string line;
+    std::vector<std::pair<double, long>> v;
+    while (std::getline(in, line)) {
+        double t = 0;
+        long i = 0;
+        if (std::sscanf(line.c_str(), "%lf,EXECUTED,%ld", &t, &i) == 2) v.emplace_back(t, i);
+    }
+    return v;
+}
+
+std::array<std::vector<Pulse>, 3> pulses_between(const std::array<std::vector<Pulse>, 3>& pins, double from, double to) {
+    std::array<std::vector<Pulse>, 3> out;
+    for (std::size_t k = 0; k < pins.size(); ++k) {
+        for (const Pulse& p : pins[k]) {
+            if (p.t >= from && p.t < to) out[k].push_back(p);
+        }
+    }
+    return out;
+}
+
+}  // namespace
+
+TEST_CASE("AVR firmware under simavr: a plot cut off by a disconnect resumes with every set-point executed once", "[avr]") {
+    ductus::test::TempDir dir;
+    const std::string layout = " --fit page --scale 0.5";
+    const std::string plan_csv = dir.file("plan.csv");
+    const auto c = ductus::test::run_ductus("compile " + kDrawing + " --machine scara" + layout + " -o " + plan_csv, 60);
+    INFO(c.err);
+    REQUIRE(c.exit_code == 0);
+    const std::vector<Setpoint> plan = read_plan(plan_csv);
+    REQUIRE(plan.size() > 100);
+    const auto n = static_cast<long>(plan.size());
+
+    // The line is cut both ways from 3 s to 6 s of simulated time, mid-plot: the host gives up after
+    // 1 s of silence (its journal kept), the firmware stops safely (pen up) 0.5 s after its last byte.
+    constexpr double kCutAt = 3.0, kCutFor = 3.0;
+    const std::string pulses = dir.file("pulses.csv");
+    const std::string journal = dir.file("plot.journal");
+    Harness h(pulses, {"--disconnect", "3,3"});
+    REQUIRE(h.pty().rfind("/dev/", 0) == 0);
+    const auto started = std::chrono::steady_clock::now();
+    const auto first = ductus::test::run_ductus("plot " + kDrawing + " --machine scara" + layout + " --port " + h.pty() +
+                                                    " --json --no-progress --timeout 1 --journal " + journal,
+                                                60);
+    INFO("first run: " << first.err);
+    REQUIRE(first.exit_code != 0);
+    CHECK_THAT(first.err, Catch::Contains("ductus plot --resume " + journal));
+    // The harness keeps real time (RUN_SERIAL): wait, bounded, until the line is back.
+    const double until_s = kCutAt + kCutFor + 0.5;
+    while (std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count() < until_s) ::usleep(50000);
+    const auto resumed = ductus::test::run_ductus("plot --resume " + journal + " --port " + h.pty() + " --json --no-progress --timeout 3", 60);
+    const double resume_wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+    ::usleep(300000);  // the last pulses
+    const nlohmann::json harness = h.stop();
+    INFO("resume: " << resumed.err << "\nharness " << harness.dump());
+    REQUIRE(resumed.exit_code == 0);
+    const auto r = nlohmann::json::parse(resumed.out);
+    INFO("resume summary " << r.dump());
+    CHECK(r.value("completed", false));
+    CHECK(harness.value("cut", 0) > 0);
+    CHECK(harness.value("state", -1) != 7);  // not crashed
+    const long k = r.value("resumed_at_line", 0L) - 1;  // first set-point of the resumed run (0-based)
+    CHECK(r["link"].value("executed", -1L) == n - 1);
+
+    // The firmware's own account (its executed reports, logged before the wire): the first run ended
+    // at set-point e1 (its safe stop's report), the resumed run went on from e1 + 1 to the last one.
+    const auto executed = read_executed(pulses);
+    const double cut_end = kCutAt + kCutFor;
+    long e1 = -1, resumed_min = n, resumed_max = -1;
+    bool monotonic = true;
+    long previous = -1;
+    for (const auto& [t, i] : executed) {
+        if (t < cut_end) {
+            monotonic = monotonic && i >= previous;
+            previous = i;
+            e1 = i;
+        } else {
+            resumed_min = std::min(resumed_min, i);
+            resumed_max = std::max(resumed_max, i);
+        }
+    }
+    std::printf("[avr] resume after a disconnect: %ld of %ld set-points executed before the cut, %ld after (from %ld), repeated %ld, "
+                "missing %ld; %zu executed reports; wall %.1f s\n",
+                e1 + 1, n, n - k, k + 1, std::max(0L, e1 + 1 - k), std::max(0L, k - (e1 + 1)), executed.size(), resume_wall_s);
+    CHECK(monotonic);
+    REQUIRE(e1 > 10);        // the cut fell mid-plot
+    REQUIRE(e1 < n - 10);
+    CHECK(k == e1 + 1);      // nothing repeated, nothing missing: 0…e1 then e1+1…n−1, each once
+    CHECK(resumed_min >= e1);  // the approach reports e1 (already drawn), then only later ones
+    CHECK(resumed_max == n - 1);
+
+    // And from the pins: the first run drew set-points 0…e1 on the plan, the resumed run e1+1…n−1
+    // (after the approach: pen up to set-point e1's joints, then its pen) on the plan re-timed.
+    const auto pins = read_pulses(pulses);
+    const std::vector<Setpoint> before(plan.begin(), plan.begin() + e1 + 1);
+    const Verdict v1 = judge(before, pulses_between(pins, 0, cut_end));
+    const double approach_s = r["link"].value("approach_s", 0.0);
+    CHECK(approach_s > 0);
+    std::vector<Setpoint> after;
+    const Setpoint from = plan[static_cast<std::size_t>(k - 1)];
+    after.push_back({approach_s, from.q1, from.q2, from.pen});
+    for (long i = k; i < n; ++i) {
+        Setpoint s = plan[static_cast<std::size_t>(i)];
+        s.t = s.t - from.t + approach_s;
+        after.push_back(s);
+    }
+    const Verdict v2 = judge(after, pulses_between(pins, cut_end, 1e9));
+    std::printf("[avr] resume: before the cut worst joint error %.4f deg over %zu updates (pen changes %zu/%zu), after %.4f deg over %zu "
+                "updates (pen changes %zu/%zu at +%.4f…+%.4f s)\n",
+                v1.worst_joint_deg, v1.updates, v1.pen_changes_seen, v1.pen_changes_planned, v2.worst_joint_deg, v2.updates,
+                v2.pen_changes_seen, v2.pen_changes_planned, v2.best_pen_s, v2.worst_pen_s);
+    CHECK(v1.updates > 20);
+    CHECK(v2.updates > 20);
+    CHECK(v1.worst_joint_deg <= 0.5);
+    CHECK(v2.worst_joint_deg <= 0.5);
+    CHECK(v1.pen_changes_seen == v1.pen_changes_planned);
+    CHECK(v2.pen_changes_seen == v2.pen_changes_planned);
+    CHECK(v2.best_pen_s >= -1e-4);
+    CHECK(v2.worst_pen_s <= kPeriodS + 1e-4);
 }

@@ -97,9 +97,12 @@ void check_summary(const nlohmann::json& j) {
 }  // namespace
 
 TEST_CASE("ductus plot streams set-points to the arm simulator: every one executed once, in order", "[cli][plot][arm]") {
+    test::TempDir dir;  // the journals (an arm plot keeps one, like every plot)
     for (const char* machine : {"scara", "fivebar"}) {
         INFO(machine);
-        const auto r = test::run_ductus("plot " + kLoops + " --machine " + machine + " --port sim:arm --json --no-progress", 120);
+        const auto r = test::run_ductus("plot " + kLoops + " --machine " + machine + " --port sim:arm --json --no-progress --journal " +
+                                            dir.file(std::string(machine) + ".journal"),
+                                        120);
         INFO(r.err);
         REQUIRE(r.exit_code == 0);
         const auto j = nlohmann::json::parse(r.out);
@@ -125,7 +128,9 @@ TEST_CASE("ductus plot streams set-points over a real pty to `ductus sim serve a
     REQUIRE(server.path().starts_with("/dev/pts/"));
     test::TempDir dir;
     // A short drawing: the server runs in real time.
-    const auto r = test::run_ductus("plot " + kLoops + " --machine scara --scale 0.3 --port " + server.path() + " --json --no-progress", 120);
+    const auto r = test::run_ductus("plot " + kLoops + " --machine scara --scale 0.3 --port " + server.path() + " --json --no-progress --journal " +
+                                        dir.file("pty.journal"),
+                                    120);
     INFO(r.err);
     REQUIRE(r.exit_code == 0);
     const auto j = nlohmann::json::parse(r.out);

@@ -194,7 +194,6 @@ void check_file_fits(const std::string& input, const motion::MachineProfile& m) 
 /// INPUT.2.journal, INPUT.3.journal, …; a path the user named is refused.
 std::string choose_journal(const PlotOptions& o, const PlotProgram& program) {
     const bool named = !o.journal.empty();
-    if (program.protocol == "setpoints") return {};  // arms keep no journal (see run_plot)
     const std::string first = named ? o.journal : (o.input.empty() || o.input == "-") ? std::string() : o.input + ".journal";
     if (first.empty()) return first;
     // Why the journal at `path` must be kept, or "" when a new plot may replace it.
@@ -274,12 +273,6 @@ void run_plot(const PlotOptions& o) {
                          " pause(s) (the first: " + program.pauses.front().message +
                          "), but a set-point arm cannot stop mid-stream for a pen change; plot one layer at a time with --layer, "
                          "or --pen-change skip to draw every layer with the pen in the arm");
-    }
-    if (journal && program.protocol == "setpoints" && !journal->state.done) {
-        // The framed protocol acknowledges receipt, not execution: after a disconnect the arm may have
-        // dropped set-points it had acknowledged, so a resume could not promise each exactly once.
-        throw InputError("--resume: set-point (arm) plots cannot be resumed: the framed protocol acknowledges receipt, "
-                         "not execution; plot again from the start");
     }
     if (!o.sim_settings.empty() && port != "sim:grbl") {
         // A real device's settings are its own: plot never writes them.
@@ -396,14 +389,18 @@ void run_plot(const PlotOptions& o) {
         job.reply_timeout_s = o.timeout_s;
         job.wire_bytes_per_s = o.baud / 10.0;
         job.config = servo_config(m);
-        // No journal: a resume could not promise each set-point exactly once (see above).
-        journal_path.clear();
+        // The journal holds the program; where to go on is the device's to say (its status report).
+        job.journal_path = journal_path;
+        job.header = header;
+        job.resume = journal;
         const drivers::SetpointPlotResult sr = drivers::plot_setpoints(*c.transport, c.clock(), job, hooks);
         r = sr;
         link_json = {{"frames_sent", sr.link.frames_sent}, {"retransmissions", sr.link.retransmissions},
                      {"naks", sr.link.naks}, {"bad_frames", sr.link.bad_frames},
                      {"retransmit_timeout_s", sr.retransmit_timeout_s}, {"lead_s", sr.lead_s},
-                     {"calibration_checked", sr.calibration_checked}, {"executed", sr.executed}};
+                     {"calibration_checked", sr.calibration_checked}, {"executed", sr.executed},
+                     {"resumable", sr.resumable}};
+        if (journal) link_json["approach_s"] = sr.approach_s;
         if (sr.hello) {
             link_json["firmware"] = {{"name", sr.hello->firmware}, {"protocol", sr.hello->protocol},
                                      {"joints", sr.hello->joints}, {"queue_capacity", sr.hello->queue_capacity}};

@@ -2,6 +2,8 @@
 // A set-point plotting session for arms: the program's fixed-rate joint set-points streamed over the
 // framed protocol (firmware_link/setpoint_link.hpp) a little ahead of their time stamps, with a
 // journal of what the device acknowledged, progress, and a safe stop (one last pen-up set-point).
+// Firmware that reports its status (framing.h, DL_MSG_STATUS) makes the plot resumable: the journal
+// holds the program, and on --resume the device says which set-point it executed last.
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -45,7 +47,24 @@ struct SetpointPlotJob {
     double poll_s = 0.002;
     std::string journal_path;
     JournalHeader header;
+    /// Continue the plot this journal records (its program is `lines`). The device's status report
+    /// names the last set-point it executed of this program (the id: setpoint_program_id); the plot
+    /// goes on from the next one, after an approach with the pen up: the arm moves to the last executed
+    /// set-point's joints, waits `resume_settle_s`, lowers the pen there if it was down and waits
+    /// `resume_pen_s`, then follows the program on its own timing. A device that cannot say (no status
+    /// report: other firmware, the in-process simulator; reset or power-cycled since; another program
+    /// since) makes the resume refuse, never repeat or skip.
+    std::optional<Journal> resume;
+    double resume_settle_s = 0.3;
+    double resume_pen_s = 0.3;
+    /// On resume, stay silent this long first, so firmware still running the interrupted program (a
+    /// host killed and restarted at once) reaches its silence stop (ARM_SILENCE_US, 0.5 s) and forgets
+    /// the old link state before the new host speaks.
+    double resume_quiet_s = 0.7;
 };
+
+/// The id a program's set-points go by on the device (DL_MSG_PROGRAM): FNV-1a over the lines.
+std::uint32_t setpoint_program_id(const std::vector<std::string>& lines);
 
 /// What a device said in its hello report (framing.h, DL_MSG_HELLO).
 struct ArmHello {
@@ -62,6 +81,8 @@ struct SetpointPlotResult : PlotResult {
     double retransmit_timeout_s = 0;     ///< as used
     double lead_s = 0;                   ///< as used
     long executed = -1;                  ///< the last executed-index report (−1: none)
+    bool resumable = false;              ///< the device reports its status: an interruption can be resumed
+    double approach_s = 0;               ///< on resume: program time of the resumed set-point's start (the approach's length)
 };
 
 /// The retransmit timeout for a window of two-joint set-point frames on a line of this many bytes/s.

@@ -147,6 +147,33 @@ size_t dl_config_encode(const dl_config* c, uint8_t* out, size_t cap);
  * pulse0 ≠ pulse1, pulse_min < pulse_max), 0 otherwise. */
 int dl_config_decode(const uint8_t* payload, size_t n, dl_config* c);
 
+/* Resumable plots (issue 22):
+ *  program (host → device, sequenced): DL_MSG_PROGRAM, u32 program id (the host's hash of the whole
+ *            set-point program), u8 flags. Sent before a program's first set-point. Flags 0: a new
+ *            plot, the device forgets what it executed; DL_PROGRAM_RESUME: the same program continues,
+ *            the device keeps its executed index when the id is the one it holds.
+ *  status (device → host report, sent after the hello report when a hello is requested):
+ *            DL_MSG_STATUS, u32 program id, u8 flags (DL_STATUS_EXECUTED: the index is valid,
+ *            DL_STATUS_RUNNING: a program clock still runs), u32 index of the last set-point executed.
+ *            Kept across a safe stop (link silence), so that a host that lost the link, or was killed,
+ *            learns on reconnecting where the arm stopped; lost with a reset or a power cycle. */
+#define DL_MSG_PROGRAM 0x03u
+#define DL_MSG_STATUS 0x83u
+#define DL_PROGRAM_RESUME 0x01u
+#define DL_STATUS_EXECUTED 0x01u
+#define DL_STATUS_RUNNING 0x02u
+#define DL_PROGRAM_LEN 6u
+#define DL_STATUS_LEN 10u
+typedef struct dl_status {
+    uint32_t program_id;
+    uint8_t flags;
+    uint32_t executed;
+} dl_status;
+/* Returns DL_STATUS_LEN, 0 if out is too small. */
+size_t dl_status_encode(const dl_status* s, uint8_t* out, size_t cap);
+/* Returns 1 on success, 0 if the payload is not a status report. */
+int dl_status_decode(const uint8_t* payload, size_t n, dl_status* s);
+
 #ifdef __cplusplus
 }
 #endif
