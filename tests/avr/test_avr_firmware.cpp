@@ -3,7 +3,7 @@
 // judged against the planned set-points (`ductus compile`): every 20 ms update's joint angles (pulse
 // widths through the calibration) within 0.5° of the plan, every pen change within one update
 // period of its planned time, and the same with bytes dropped, corrupted and duplicated on the wire.
-// A plot cut off by a disconnect resumes (`ductus plot --resume`) from the set-point after the last one
+// A plot cut off by a disconnect, or by a killed host, resumes (`ductus plot --resume`) from the set-point after the last one
 // the firmware reports executed. The harness is a child process stopped by PID; every wait is bounded.
 #include <catch2/catch.hpp>
 
@@ -475,4 +475,61 @@ TEST_CASE("AVR firmware under simavr: a plot cut off by a disconnect resumes wit
     CHECK(v2.pen_changes_seen == v2.pen_changes_planned);
     CHECK(v2.best_pen_s >= -1e-4);
     CHECK(v2.worst_pen_s <= kPeriodS + 1e-4);
+}
+
+TEST_CASE("AVR firmware under simavr: a host killed mid-plot and restarted at once resumes with every set-point executed once", "[avr]") {
+    ductus::test::TempDir dir;
+    const std::string pulses = dir.file("pulses.csv");
+    const std::string journal = dir.file("plot.journal");
+    Harness h(pulses, {});
+    REQUIRE(h.pty().rfind("/dev/", 0) == 0);
+    // The host in a child process, killed (SIGKILL, by PID) 2.5 s into the plot: no safe stop of its own.
+    const pid_t host = ::fork();
+    REQUIRE(host >= 0);
+    if (host == 0) {
+        const int null = ::open("/dev/null", O_WRONLY);
+        if (null >= 0) {
+            ::dup2(null, STDOUT_FILENO);
+            ::dup2(null, STDERR_FILENO);
+        }
+        std::vector<std::string> args = {DUCTUS_BINARY, "plot", kDrawing, "--machine", "scara", "--fit", "page", "--scale", "0.5",
+                                         "--port", h.pty(), "--no-progress", "--journal", journal};
+        std::vector<char*> argv;
+        for (auto& a : args) argv.push_back(a.data());
+        argv.push_back(nullptr);
+        ::execv(argv[0], argv.data());
+        ::_exit(127);
+    }
+    ::usleep(2500000);
+    ::kill(host, SIGKILL);
+    int status = 0;
+    for (int i = 0; i < 500 && ::waitpid(host, &status, WNOHANG) != host; ++i) ::usleep(10000);
+    // At once: the host's quiet start lets the firmware reach its silence stop first.
+    const auto resumed = ductus::test::run_ductus("plot --resume " + journal + " --port " + h.pty() + " --json --no-progress --timeout 3", 60);
+    ::usleep(300000);
+    const nlohmann::json harness = h.stop();
+    INFO("resume: " << resumed.err << "\nharness " << harness.dump());
+    REQUIRE(resumed.exit_code == 0);
+    const auto r = nlohmann::json::parse(resumed.out);
+    CHECK(r.value("completed", false));
+    const long k = r.value("resumed_at_line", 0L) - 1;
+    // The firmware's reports: non-decreasing, the safe stop's last one just before the resume point,
+    // the resumed run from there to the end.
+    const auto executed = read_executed(pulses);
+    REQUIRE(!executed.empty());
+    long previous = -1, last_before = -1;
+    bool monotonic = true, resumed_seen = false;
+    for (const auto& e : executed) {
+        monotonic = monotonic && e.second >= previous;
+        previous = e.second;
+        if (e.second < k) last_before = e.second;
+        resumed_seen = resumed_seen || e.second >= k;
+    }
+    std::printf("[avr] host killed: %ld set-points executed before, resumed from %ld to %ld\n", last_before + 1, k + 1, previous + 1);
+    CHECK(monotonic);
+    CHECK(k > 10);
+    CHECK(last_before == k - 1);  // nothing repeated, nothing missing
+    CHECK(resumed_seen);
+    CHECK(previous == r["link"].value("executed", -1L));
+    CHECK(r.value("ok", 0L) == previous + 1);
 }
