@@ -153,7 +153,21 @@ struct ShearResult {
     double seconds = 0;
 };
 
-ShearResult shear_bed(std::uint64_t training_seed, int style, int epochs, std::size_t seeds) {
+/// The shear bed's training settings (the CLI's acceptance options: seq 48, all epochs, no dropout).
+TrainConfig shear_training(int epochs, std::uint64_t seed) {
+    TrainConfig c;
+    c.seq_length = 48;
+    c.batch = 16;
+    c.epochs = epochs;
+    c.patience = epochs;
+    c.keep = 1.0;
+    c.learning_rate = 3e-3;
+    c.seed = seed;
+    return c;
+}
+
+/// The shear bed's two styles: jules' letters sheared by +0.6 and by −0.6, each with two jittered copies.
+std::vector<std::vector<Plan>> sheared_groups() {
     const double s = 0.6;
     std::vector<std::vector<Plan>> groups(2);
     std::uint64_t seed = 100;
@@ -163,16 +177,15 @@ ShearResult shear_bed(std::uint64_t training_seed, int style, int epochs, std::s
             groups[g].push_back(q);
             for (Plan& c : augment_targets(q, 2, 0.002, ++seed)) groups[g].push_back(std::move(c));
         }
+    return groups;
+}
+
+ShearResult shear_bed(std::uint64_t training_seed, int style, int epochs, std::size_t seeds) {
+    const double s = 0.6;
+    const std::vector<std::vector<Plan>> groups = sheared_groups();
     std::vector<std::size_t> code_points;
     const auto chains = make_chains(groups, 4, 17, &code_points);
-    TrainConfig c;
-    c.seq_length = 48;
-    c.batch = 16;
-    c.epochs = epochs;
-    c.patience = epochs;
-    c.keep = 1.0;
-    c.learning_rate = 3e-3;
-    c.seed = training_seed;
+    const TrainConfig c = shear_training(epochs, training_seed);
     const auto t0 = std::chrono::steady_clock::now();
     Model m = train_vtp_points(chains, Shape{3 + style, 48, 2, 12, true, style}, c, {}, nullptr, nullptr, code_points).model;
     ShearResult r;
@@ -341,27 +354,13 @@ void input_of(const Model& m, const VtpPoint& p, std::span<const float> code, st
 // DUCTUS_PRIMING_TABLE=1 build/tests/test_planner "[diagnostic]".
 TEST_CASE("VTP priming diagnostic: what the state holds and what the first steps do", "[.][diagnostic][train]") {
     const double s = 0.6;
-    std::vector<std::vector<Plan>> groups(2);
-    std::uint64_t seed = 100;
-    for (std::size_t g = 0; g < 2; ++g)
-        for (const Plan& p : letters("jules")) {
-            const Plan q = sheared(p, g == 0 ? s : -s);
-            groups[g].push_back(q);
-            for (Plan& c : augment_targets(q, 2, 0.002, ++seed)) groups[g].push_back(std::move(c));
-        }
+    const std::vector<std::vector<Plan>> groups = sheared_groups();
     std::vector<std::size_t> code_points;
     const auto chains = make_chains(groups, 4, 17, &code_points);
     const char* epochs_knob = std::getenv("DUCTUS_PRIMING_EPOCHS");
     const int epochs = epochs_knob != nullptr ? std::atoi(epochs_knob) : 60;
     for (int style : {0, kStyleFeatures}) {
-        TrainConfig c;
-        c.seq_length = 48;
-        c.batch = 16;
-        c.epochs = epochs;
-        c.patience = epochs;
-        c.keep = 1.0;
-        c.learning_rate = 3e-3;
-        c.seed = 1;
+        const TrainConfig c = shear_training(epochs, 1);
         Model m = train_vtp_points(chains, Shape{3 + style, 48, 2, 12, true, style}, c, {}, nullptr, nullptr, code_points).model;
         const int K = m.shape.mixtures;
         const std::vector<Plan>& mx = letters("max");
