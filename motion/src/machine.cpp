@@ -314,6 +314,12 @@ MachineProfile machine_from_json(const json& j, std::string_view source) {
         m.travel.acceleration = tr.number("acceleration", m.travel.acceleration);
         tr.finish();
     }
+    if (const json* pp = r.find("pen_path")) {
+        Reader pr(*pp, source, "pen_path");
+        m.pen_path.velocity = pr.number("velocity", m.pen_path.velocity);
+        m.pen_path.acceleration = pr.number("acceleration", m.pen_path.acceleration);
+        pr.finish();
+    }
     r.finish();
     validate(m, source);
     return m;
@@ -423,6 +429,8 @@ void validate(const MachineProfile& m, std::string_view source) {
     }
     positive(source, "travel.velocity", m.travel.velocity);
     positive(source, "travel.acceleration", m.travel.acceleration);
+    for (const auto& [key, v] : {std::pair{"pen_path.velocity", m.pen_path.velocity}, std::pair{"pen_path.acceleration", m.pen_path.acceleration}})
+        if (!(v >= 0.0) || !std::isfinite(v)) fail(source, key, "must be ≥ 0 (0 = no limit), got " + fmt(v));
     if (!w.contains(m.home)) fail(source, "home", "must lie inside the work area");
     if (m.pen_change.park) {
         if (!w.contains(*m.pen_change.park)) fail(source, "pen_change.park", "must lie inside the work area");
@@ -500,6 +508,7 @@ json machine_to_json(const MachineProfile& m) {
         j["setpoints"]["pen_down_us"] = m.setpoints.pen_down_us;
     }
     j["travel"] = {{"velocity", m.travel.velocity}, {"acceleration", m.travel.acceleration}};
+    if (m.pen_path.any()) j["pen_path"] = {{"velocity", m.pen_path.velocity}, {"acceleration", m.pen_path.acceleration}};
     j["page"] = {{"y", m.page.y_down ? "down" : "up"}, {"origin", point_json(m.page.origin)}};
     if (m.pen_change.park || !m.pen_change.pens.empty()) {
         json pc = json::object();

@@ -90,19 +90,26 @@ std::string Program::setpoints_jsonl() const {
     return out;
 }
 
+namespace {
+
+nlohmann::json peak_json(const ActuatorPeak& p) {
+    return {{"name", p.name},
+            {"unit", p.unit},
+            {"velocity", p.velocity},
+            {"acceleration", p.acceleration},
+            {"jerk", p.jerk},
+            {"velocity_limit", p.velocity_limit},
+            {"acceleration_limit", p.acceleration_limit},
+            {"jerk_limit", p.jerk_limit},
+            {"unscaled", {{"velocity", p.raw_velocity}, {"acceleration", p.raw_acceleration}, {"jerk", p.raw_jerk}}}};
+}
+
+}  // namespace
+
 nlohmann::json report_to_json(const ProgramReport& r) {
     nlohmann::json peaks = nlohmann::json::array();
-    for (const ActuatorPeak& p : r.peaks)
-        peaks.push_back({{"name", p.name},
-                         {"unit", p.unit},
-                         {"velocity", p.velocity},
-                         {"acceleration", p.acceleration},
-                         {"jerk", p.jerk},
-                         {"velocity_limit", p.velocity_limit},
-                         {"acceleration_limit", p.acceleration_limit},
-                         {"jerk_limit", p.jerk_limit},
-                         {"unscaled", {{"velocity", p.raw_velocity}, {"acceleration", p.raw_acceleration}, {"jerk", p.raw_jerk}}}});
-    return {{"machine", r.machine},
+    for (const ActuatorPeak& p : r.peaks) peaks.push_back(peak_json(p));
+    nlohmann::json out = {{"machine", r.machine},
             {"format", r.format},
             {"duration_s", r.duration_s},
             {"drawing_s", r.drawing_s},
@@ -169,6 +176,8 @@ nlohmann::json report_to_json(const ProgramReport& r) {
                  for (const auto& [kind, count] : r.not_drawn) counts[kind] = count;
                  return counts;
              }()}};
+    if (r.pen_path) out["pen_path"] = peak_json(*r.pen_path);
+    return out;
 }
 
 }  // namespace ductus::motion

@@ -45,6 +45,33 @@ std::array<ActuatorDerivativePeaks, 2> actuator_peaks(const Kinematics& k, std::
     return peaks;
 }
 
+ActuatorDerivativePeaks pen_path_peaks(std::span<const Sample> samples) {
+    ActuatorDerivativePeaks p;
+    Vec2 v_prev{}, a_prev{};
+    double tm_prev = 0.0, ta_prev = 0.0;
+    bool have_v = false, have_a = false;
+    for (std::size_t i = 0; i + 1 < samples.size(); ++i) {
+        const double dt = samples[i + 1].t - samples[i].t;
+        if (!(dt > 0.0)) continue;
+        const Vec2 v = (samples[i + 1].position - samples[i].position) / dt;
+        const double tm = 0.5 * (samples[i + 1].t + samples[i].t);
+        p.velocity = std::max(p.velocity, norm(v));
+        if (have_v) {
+            const Vec2 a = (v - v_prev) / (tm - tm_prev);
+            const double ta = 0.5 * (tm + tm_prev);
+            p.acceleration = std::max(p.acceleration, norm(a));
+            if (have_a) p.jerk = std::max(p.jerk, norm((a - a_prev) / (ta - ta_prev)));
+            a_prev = a;
+            ta_prev = ta;
+            have_a = true;
+        }
+        v_prev = v;
+        tm_prev = tm;
+        have_v = true;
+    }
+    return p;
+}
+
 namespace {
 
 /// The run at every multiple of h from its start (and its end), positions interpolated linearly.
@@ -87,6 +114,12 @@ TimeScaling compute_time_scaling(const MachineProfile& m, std::span<const std::s
             s.raw[a].acceleration = std::max(s.raw[a].acceleration, p[a].acceleration);
             s.raw[a].jerk = std::max(s.raw[a].jerk, p[a].jerk);
         }
+        if (m.pen_path.any()) {
+            const ActuatorDerivativePeaks pen = pen_path_peaks(use);
+            s.pen_raw.velocity = std::max(s.pen_raw.velocity, pen.velocity);
+            s.pen_raw.acceleration = std::max(s.pen_raw.acceleration, pen.acceleration);
+            s.pen_raw.jerk = std::max(s.pen_raw.jerk, pen.jerk);
+        }
     }
     for (std::size_t a = 0; a < 2; ++a) {
         const ActuatorLimits& l = m.actuators[a];
@@ -97,7 +130,18 @@ TimeScaling compute_time_scaling(const MachineProfile& m, std::span<const std::s
         if (ka > s.k) { s.k = ka; s.binding_limit = "acceleration of " + l.name; }
         if (kj > s.k) { s.k = kj; s.binding_limit = "jerk of " + l.name; }
     }
+    if (m.pen_path.velocity > 0.0)
+        if (const double kv = s.pen_raw.velocity / m.pen_path.velocity; kv > s.k) {
+            s.k = kv;
+            s.binding_limit = "pen speed along the path";
+        }
+    if (m.pen_path.acceleration > 0.0)
+        if (const double ka = std::sqrt(s.pen_raw.acceleration / m.pen_path.acceleration); ka > s.k) {
+            s.k = ka;
+            s.binding_limit = "pen acceleration along the path";
+        }
     const double k = s.k;
+    s.pen_scaled = {s.pen_raw.velocity / k, s.pen_raw.acceleration / (k * k), s.pen_raw.jerk / (k * k * k)};
     for (std::size_t a = 0; a < 2; ++a)
         s.scaled[a] = {s.raw[a].velocity / k, s.raw[a].acceleration / (k * k), s.raw[a].jerk / (k * k * k)};
     return s;

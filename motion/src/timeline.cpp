@@ -231,6 +231,12 @@ Timeline build_timeline(LayoutResult placed, const MachineProfile& m, const Comp
                 scaled = {std::max(scaled.velocity, s.scaled[a].velocity), std::max(scaled.acceleration, s.scaled[a].acceleration),
                           std::max(scaled.jerk, s.scaled[a].jerk)};
             }
+            auto& pen_raw = tl.scaling.pen_raw;
+            auto& pen_scaled = tl.scaling.pen_scaled;
+            pen_raw = {std::max(pen_raw.velocity, s.pen_raw.velocity), std::max(pen_raw.acceleration, s.pen_raw.acceleration),
+                       std::max(pen_raw.jerk, s.pen_raw.jerk)};
+            pen_scaled = {std::max(pen_scaled.velocity, s.pen_scaled.velocity),
+                          std::max(pen_scaled.acceleration, s.pen_scaled.acceleration), std::max(pen_scaled.jerk, s.pen_scaled.jerk)};
         }
     }
     tl.bbox_min = tl.bbox_max = m.home;
@@ -435,6 +441,12 @@ Program compile_impl(const std::function<LayoutResult()>& lay_out, const Machine
         r.peaks.push_back({l.name, l.unit, tl.scaling.scaled[a].velocity, tl.scaling.scaled[a].acceleration,
                            tl.scaling.scaled[a].jerk, l.velocity, l.acceleration, l.jerk, tl.scaling.raw[a].velocity,
                            tl.scaling.raw[a].acceleration, tl.scaling.raw[a].jerk});
+    }
+    if (m.pen_path.any()) {
+        const ActuatorDerivativePeaks& raw = tl.scaling.pen_raw;
+        const ActuatorDerivativePeaks& scaled = tl.scaling.pen_scaled;
+        r.pen_path = ActuatorPeak{"pen", "mm", scaled.velocity, scaled.acceleration, scaled.jerk, m.pen_path.velocity,
+                                  m.pen_path.acceleration, 0.0, raw.velocity, raw.acceleration, raw.jerk};
     }
     for (const detail::Phase& p : tl.phases)
         if (p.kind == detail::PhaseKind::draw) r.drawing_s += p.duration;

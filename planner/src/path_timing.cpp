@@ -119,7 +119,10 @@ private:
 SpeedBell::SpeedBell(double asymmetry) {
     if (!(asymmetry > 0.0 && asymmetry < 1.0)) throw InputError("path timing: the bell's Ac must lie in (0, 1)");
     const double sigma = std::sqrt(-std::log(1.0 - asymmetry));
-    const double t0 = std::exp(-3.0 * sigma), t1 = std::exp(3.0 * sigma);
+    // ±2σ holds 95 % of the lognormal's movement; its ±3σ tails would add half again to a short
+    // stroke's time for the last 1 % of its speed (the pen at rest at both ends is the costly case).
+    constexpr double kWindowSigmas = 2.0;
+    const double t0 = std::exp(-kWindowSigmas * sigma), t1 = std::exp(kWindowSigmas * sigma);
     auto lognormal = [&](double t) {
         const double z = std::log(t) / sigma;
         return std::exp(-0.5 * z * z) / (sigma * std::sqrt(2.0 * std::numbers::pi) * t);

@@ -50,7 +50,12 @@ TEST_CASE("AxiDraw presets follow axidraw_conf.py", "[motion][page][machine]") {
         CHECK(m.page.y_down);
         CHECK(m.home == Vec2{0, 0});
         CHECK(m.actuators[0].steps_per_unit == 80.0);
-        CHECK(m.actuators[0].velocity == Approx(220.9));  // 8.6979 in/s at 16× microstepping
+        // axicli bounds the pen along its path (8.6979 in/s at 16× microstepping, 40 in/s² pen
+        // down); the motors only by the EiBotBoard's 25 kHz step rate at 80 steps/mm.
+        CHECK(m.pen_path.velocity == Approx(220.9));
+        CHECK(m.pen_path.acceleration == Approx(1016.0));
+        CHECK(m.actuators[0].velocity == Approx(25000.0 / 80.0));
+        CHECK(m.travel.acceleration == Approx(1524.0));
         CHECK(m.pen.up == std::round(9855 + 0.60 * (27831 - 9855)));
         CHECK(m.pen.down == std::round(9855 + 0.30 * (27831 - 9855)));
         CHECK(m.pen.lift_s == Approx(0.045 + 0.00269 * 30).margin(1e-3));

@@ -26,9 +26,13 @@ TEST_CASE("after scaling every actuator is within its limits and the binding one
             REQUIRE(ts.k >= 1.0);
             // Scale copies and measure again, independently of the factors the scaler reports.
             std::array<ActuatorDerivativePeaks, 2> after{};
+            ActuatorDerivativePeaks pen_after{};
             for (const auto& g : gestures) {
                 std::vector<Sample> s = g.samples;
                 apply_time_scale(s, ts.k);
+                const ActuatorDerivativePeaks pen = pen_path_peaks(s);
+                pen_after.velocity = std::max(pen_after.velocity, pen.velocity);
+                pen_after.acceleration = std::max(pen_after.acceleration, pen.acceleration);
                 const auto p = actuator_peaks(m.kinematics, s);
                 for (std::size_t a = 0; a < 2; ++a) {
                     after[a].velocity = std::max(after[a].velocity, p[a].velocity);
@@ -46,11 +50,21 @@ TEST_CASE("after scaling every actuator is within its limits and the binding one
                                     after[a].jerk / l.jerk});
                 CHECK(after[a].velocity == Approx(ts.scaled[a].velocity).epsilon(1e-9));
             }
+            // Machines that bound the pen's own motion (AxiDraw: axicli's limits along the path).
+            if (m.pen_path.velocity > 0.0) {
+                CHECK(pen_after.velocity <= m.pen_path.velocity * (1 + 1e-9));
+                closest = std::max(closest, pen_after.velocity / m.pen_path.velocity);
+            }
+            if (m.pen_path.acceleration > 0.0) {
+                CHECK(pen_after.acceleration <= m.pen_path.acceleration * (1 + 1e-9));
+                closest = std::max(closest, pen_after.acceleration / m.pen_path.acceleration);
+            }
             if (ts.k > 1.0) {
                 CHECK(closest == Approx(1.0).epsilon(1e-6));
                 CHECK(ts.binding_limit != "none");
                 CHECK((ts.binding_limit.find(m.actuators[0].name) != std::string::npos ||
-                       ts.binding_limit.find(m.actuators[1].name) != std::string::npos));
+                       ts.binding_limit.find(m.actuators[1].name) != std::string::npos ||
+                       (m.pen_path.any() && ts.binding_limit.find("pen") != std::string::npos)));
             } else {
                 CHECK(ts.binding_limit == "none");
                 CHECK(closest <= 1.0);

@@ -57,7 +57,9 @@ std::array<double, 3> last_logged(const std::string& csv) {
 
 TEST_CASE("each gesture gets its own time scale unless --time-scale global", "[cli][speed]") {
     TempDir dir;
-    const std::string in = kSvg + "vpype-two_layers_a4.svg";
+    // A tag's ΣΛ strokes keep their own timing, so their gestures need different time scales (an
+    // SVG's bells are already timed within the AxiDraw's limits: k = 1 throughout).
+    const std::string in = kSvg + "../gml/TemptAtoZ.gml";
     const auto per = compile_json(in + " --machine axidraw-a3 -o " + dir.file("p.ebb"));
     const auto global = compile_json(in + " --machine axidraw-a3 --time-scale global -o " + dir.file("g.ebb"));
     CHECK(per["time_scale_mode"] == "per-gesture");
@@ -103,7 +105,9 @@ TEST_CASE("travel speed, acceleration and pen heights in plotter terms", "[cli][
     const auto base = compile_json(in + " --machine axidraw -o " + dir.file("a.ebb"));
     const auto slow = compile_json(in + " --machine axidraw --travel-speed 20 --accel 50 -o " + dir.file("s.ebb"));
     CHECK(slow["duration_s"].get<double>() > base["duration_s"].get<double>());
-    for (const auto& a : slow["actuators"]) CHECK(a["acceleration"].get<double>() <= 0.5 * 1016.0 * 1.0001);
+    for (const auto& a : slow["actuators"]) CHECK(a["acceleration"].get<double>() <= 0.5 * 2155.0 * 1.0001);
+    CHECK(slow["pen_path"]["acceleration_limit"].get<double>() == Approx(0.5 * 1016.0));
+    CHECK(slow["pen_path"]["acceleration"].get<double>() <= 0.5 * 1016.0 * 1.0001);
     const auto too_fast = run_ductus("compile " + in + " --machine axidraw --travel-speed 900 -o " + dir.file("x.ebb"));
     CHECK(too_fast.exit_code == 2);
     CHECK_THAT(too_fast.err, Contains("--travel-speed"));

@@ -68,15 +68,18 @@ Vec2 parse_position(const std::string& text) {
     throw InputError("--position: expected X,Y in mm from the paper's top-left corner, got '" + text + "'");
 }
 
-/// How fast the bells of an exact-geometry path may go on this machine, in mm: 80 % of the slowest
-/// actuator's speed (a bell averages a third of its peak: about axicli's default pen-down speed on
-/// an AxiDraw), its acceleration and jerk (the time scale then fits whatever remains), and GRBL's
+/// How fast the bells of an exact-geometry path may go on this machine, in mm: 80 % of the pen's
+/// own speed limit where the machine has one (axicli's, on an AxiDraw), else of the slowest
+/// actuator's (a bell averages about half its peak: near axicli's default pen-down speed), the same
+/// for acceleration, the actuators' jerk (the time scale then fits whatever remains), and GRBL's
 /// junction deviation for the corners.
 PathTimingOptions machine_path_timing(const motion::MachineProfile& m, double speed) {
     PathTimingOptions t;
     const bool rotary = m.actuators[0].unit == "rad";
-    const double v = rotary ? m.travel.velocity : std::min(m.actuators[0].velocity, m.actuators[1].velocity);
-    const double a = rotary ? m.travel.acceleration : std::min(m.actuators[0].acceleration, m.actuators[1].acceleration);
+    double v = rotary ? m.travel.velocity : std::min(m.actuators[0].velocity, m.actuators[1].velocity);
+    double a = rotary ? m.travel.acceleration : std::min(m.actuators[0].acceleration, m.actuators[1].acceleration);
+    if (m.pen_path.velocity > 0.0) v = std::min(v, m.pen_path.velocity);
+    if (m.pen_path.acceleration > 0.0) a = std::min(a, m.pen_path.acceleration);
     t.peak_speed = speed > 0.0 ? speed : 0.8 * v;
     t.acceleration = a;
     t.jerk = rotary ? 0.0 : std::min(m.actuators[0].jerk, m.actuators[1].jerk);
@@ -446,10 +449,11 @@ PreparedInput prepare_input(const std::string& path, const motion::MachineProfil
 motion::MachineProfile adjusted_machine(const motion::MachineProfile& base, const GeometryFlags& geometry) {
     motion::MachineProfile m = base;
     if (geometry.travel_speed > 0.0) {
-        const double most = std::min(m.actuators[0].velocity, m.actuators[1].velocity);
+        const double most = std::min({m.actuators[0].velocity, m.actuators[1].velocity,
+                                      m.pen_path.velocity > 0.0 ? m.pen_path.velocity : m.actuators[0].velocity});
         if (m.actuators[0].unit == "mm" && geometry.travel_speed > most + 1e-9)
             throw InputError("--travel-speed " + std::to_string(geometry.travel_speed) + " mm/s exceeds machine '" + m.name +
-                             "''s actuator limit of " + std::to_string(most) + " mm/s");
+                             "''s speed limit of " + std::to_string(most) + " mm/s");
         m.travel.velocity = geometry.travel_speed;
     }
     // EBB pens in axicli's percent scale (values above 100 are servo units, as the profile's own);
@@ -460,6 +464,7 @@ motion::MachineProfile adjusted_machine(const motion::MachineProfile& base, cons
     if (geometry.accel_percent < 100.0) {
         const double f = geometry.accel_percent / 100.0;
         for (auto& a : m.actuators) a.acceleration *= f;
+        m.pen_path.acceleration *= f;
         m.travel.acceleration *= f;
         m.gcode.acceleration *= f;
     }

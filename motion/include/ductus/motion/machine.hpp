@@ -139,6 +139,16 @@ struct SetpointSettings {
 };
 
 /// Pen-up travel between gestures: a straight line in x, y with a trapezoidal speed profile.
+/// Limits on the pen's own motion in the page plane, whatever each motor does: what a driver like
+/// axicli bounds on an AxiDraw (speed and acceleration along the path, in every direction), next
+/// to the motors' own limits (the EiBotBoard's step rate). 0 = no such limit.
+struct PenPathLimits {
+    double velocity = 0.0;      ///< mm/s
+    double acceleration = 0.0;  ///< mm/s²
+    [[nodiscard]] bool any() const { return velocity > 0.0 || acceleration > 0.0; }
+    friend bool operator==(const PenPathLimits&, const PenPathLimits&) = default;
+};
+
 struct TravelSettings {
     double velocity = 100.0;      ///< mm/s
     double acceleration = 1000.0; ///< mm/s²
@@ -174,6 +184,7 @@ struct MachineProfile {
     EbbSettings ebb;
     SetpointSettings setpoints;
     TravelSettings travel;
+    PenPathLimits pen_path;  ///< pen-down limits along the path (JSON "pen_path")
     PageFrame page;
     PenChangeSettings pen_change;
     Vec2 home{0.0, 0.0};  ///< where the program starts and ends (machine mm)

@@ -99,6 +99,7 @@ struct ProgramReport {
     std::size_t clipped_samples = 0;   ///< samples dropped by --clip
     Vec2 bbox_min, bbox_max;           ///< placed drawing, machine mm
     std::vector<ActuatorPeak> peaks;
+    std::optional<ActuatorPeak> pen_path;  ///< the pen's own speed and acceleration, on machines that bound them
     /// The page (motion/page.hpp): drawing units → page → machine, the paper as laid on the machine
     /// (after any auto-rotation) and the drawing's bounds on it.
     Placement placement;

@@ -1,6 +1,7 @@
 #pragma once
 // Uniform, profile-preserving time scaling (DESIGN §6): t' = k t divides velocity by k, acceleration
-// by k², jerk by k³; k* = max(1, max|v|/v_max, √(max|a|/a_max), ∛(max|j|/j_max)) over all actuators,
+// by k², jerk by k³; k* = max(1, max|v|/v_max, √(max|a|/a_max), ∛(max|j|/j_max)) over all actuators (and
+// over the pen's own speed and acceleration where the machine bounds them: MachineProfile::pen_path),
 // with derivatives taken by finite differences of the IK'd samples.
 #include <array>
 #include <span>
@@ -21,11 +22,16 @@ struct TimeScaling {
     std::string binding_limit = "none";  ///< "velocity of x", "acceleration of m1", …, or "none" when k = 1
     std::array<ActuatorDerivativePeaks, 2> raw{};     ///< before scaling
     std::array<ActuatorDerivativePeaks, 2> scaled{};  ///< after scaling (raw ÷ k, k², k³)
+    ActuatorDerivativePeaks pen_raw{}, pen_scaled{};  ///< the pen's own |v|, |a| in the page plane (machines with pen_path limits)
 };
 
 /// Peaks of |q'|, |q''|, |q'''| of each actuator over one run of samples (finite differences on
 /// the samples' own, possibly non-uniform, times). Samples must be reachable.
 std::array<ActuatorDerivativePeaks, 2> actuator_peaks(const Kinematics& k, std::span<const Sample> samples);
+
+/// Peaks of the pen's own speed |p'|, acceleration |p''| and jerk |p'''| in the page plane (the same
+/// divided differences, on positions): what pen_path limits bound.
+ActuatorDerivativePeaks pen_path_peaks(std::span<const Sample> samples);
 
 /// k* over several runs (each run is differentiated on its own; runs do not connect). With
 /// window_s > 0 the derivatives are taken on the run resampled every window_s seconds: a polyline's

@@ -55,7 +55,7 @@ Trajectory time_path(const Trace& trace, const PathTimingOptions& options, PathT
 /// big drawing is never held in one growing buffer, and motion::compile takes the runs as they are.
 std::vector<Trajectory> time_path_runs(const Trace& trace, const PathTimingOptions& options, PathTimingStats* stats = nullptr);
 
-/// The normalised bell on [0, 1]: the lognormal of the given Ac over its ±3σ window, minus the
+/// The normalised bell on [0, 1]: the lognormal of the given Ac over its ±2σ window, minus the
 /// straight line through its end values (so it starts and ends at rest), scaled to unit area.
 /// b(u) and its integral B(u); shape constants for sizing.
 class SpeedBell {
