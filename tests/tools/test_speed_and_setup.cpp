@@ -78,6 +78,35 @@ TEST_CASE("each gesture gets its own time scale unless --time-scale global", "[c
     }
 }
 
+TEST_CASE("an AxiDraw draws a diagonal as fast as a horizontal line: axicli's limits are on the pen, not on each motor",
+          "[cli][speed]") {
+    TempDir dir;
+    // The same 120 mm stroke, along x and at 45°. On a CoreXY one motor turns √2 × as fast on the
+    // diagonal; the EBB's 25 kHz step rate leaves room for that, so the pen keeps its own limits.
+    auto line = [&](const std::string& name, double dx, double dy) {
+        const std::string path = dir.file(name + ".svg");
+        std::ofstream(path) << "<svg xmlns='http://www.w3.org/2000/svg' width='297mm' height='210mm' viewBox='0 0 297 210'>"
+                            << "<path d='M 40 40 l " << dx << " " << dy << "' stroke='black' fill='none'/></svg>";
+        return compile_json(path + " --machine axidraw -o " + dir.file(name + ".ebb"));
+    };
+    const double d = 120.0 / std::sqrt(2.0);
+    const auto across = line("across", 120.0, 0.0);
+    const auto diagonal = line("diagonal", d, d);
+    for (const auto* r : {&across, &diagonal}) {
+        CHECK((*r)["time_scale"].get<double>() == Approx(1.0).margin(1e-6));
+        const auto& pen = (*r)["pen_path"];
+        CHECK(pen["velocity"].get<double>() <= 220.9 * 1.0001);
+        CHECK(pen["acceleration"].get<double>() <= 1016.0 * 1.0001);
+        CHECK(pen["velocity"].get<double>() >= 0.79 * 220.9);  // a long stroke's bell peaks at 80 % of the pen's limit
+        for (const auto& a : (*r)["actuators"]) CHECK(a["velocity"].get<double>() <= a["velocity_limit"].get<double>() * 1.0001);
+    }
+    CHECK(diagonal["drawing_s"].get<double>() == Approx(across["drawing_s"].get<double>()).epsilon(0.01));
+    // The diagonal's busy motor runs at √2 × the pen's speed, the other stands still.
+    const double m1 = diagonal["actuators"][0]["velocity"].get<double>(), m2 = diagonal["actuators"][1]["velocity"].get<double>();
+    CHECK(std::max(m1, m2) == Approx(std::sqrt(2.0) * diagonal["pen_path"]["velocity"].get<double>()).epsilon(0.01));
+    CHECK(std::min(m1, m2) <= 1e-6);
+}
+
 TEST_CASE("constant timing (--timing constant) cruises at --speed with ramps, the axicli baseline", "[cli][speed]") {
     TempDir dir;
     const std::string in = kSvg + "axidraw-hatch_fill_tests.svg";
