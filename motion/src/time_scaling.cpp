@@ -9,58 +9,29 @@
 
 namespace ductus::motion {
 
-std::array<ActuatorDerivativePeaks, 2> actuator_peaks(const Kinematics& k, std::span<const Sample> samples) {
-    std::array<ActuatorDerivativePeaks, 2> peaks{};
-    const std::size_t n = samples.size();
-    if (n < 2) return peaks;
-    std::vector<Joints> q(n);
-    for (std::size_t i = 0; i < n; ++i)
-        if (!try_inverse(k, samples[i].position, q[i])) throw InputError(unreachable_reason(k, samples[i].position));
-    // Divided differences on the samples' own times: v at interval midpoints, a at interior
-    // samples, j between them. Repeated times (dt = 0) carry no information and are skipped.
-    for (std::size_t axis = 0; axis < 2; ++axis) {
-        ActuatorDerivativePeaks& p = peaks[axis];
-        double v_prev = 0.0, tm_prev = 0.0, a_prev = 0.0, ta_prev = 0.0;
-        bool have_v = false, have_a = false;
-        for (std::size_t i = 0; i + 1 < n; ++i) {
-            const double dt = samples[i + 1].t - samples[i].t;
-            if (!(dt > 0.0)) continue;
-            const double v = (q[i + 1][axis] - q[i][axis]) / dt;
-            const double tm = 0.5 * (samples[i + 1].t + samples[i].t);
-            p.velocity = std::max(p.velocity, std::abs(v));
-            if (have_v) {
-                const double a = (v - v_prev) / (tm - tm_prev);
-                const double ta = 0.5 * (tm + tm_prev);
-                p.acceleration = std::max(p.acceleration, std::abs(a));
-                if (have_a) p.jerk = std::max(p.jerk, std::abs((a - a_prev) / (ta - ta_prev)));
-                a_prev = a;
-                ta_prev = ta;
-                have_a = true;
-            }
-            v_prev = v;
-            tm_prev = tm;
-            have_v = true;
-        }
-    }
-    return peaks;
-}
+namespace {
 
-ActuatorDerivativePeaks pen_path_peaks(std::span<const Sample> samples) {
+/// Peaks of |v|, |a|, |j| of value_at(i) (a number or a Vec2) by divided differences on the samples'
+/// own times: v at interval midpoints, a at interior samples, j between them. Repeated times
+/// (dt = 0) carry no information and are skipped.
+template <class ValueAt, class Magnitude>
+ActuatorDerivativePeaks derivative_peaks(std::span<const Sample> samples, ValueAt value_at, Magnitude magnitude) {
+    using Value = decltype(value_at(std::size_t{}));
     ActuatorDerivativePeaks p;
-    Vec2 v_prev{}, a_prev{};
+    Value v_prev{}, a_prev{};
     double tm_prev = 0.0, ta_prev = 0.0;
     bool have_v = false, have_a = false;
     for (std::size_t i = 0; i + 1 < samples.size(); ++i) {
         const double dt = samples[i + 1].t - samples[i].t;
         if (!(dt > 0.0)) continue;
-        const Vec2 v = (samples[i + 1].position - samples[i].position) / dt;
+        const Value v = (value_at(i + 1) - value_at(i)) / dt;
         const double tm = 0.5 * (samples[i + 1].t + samples[i].t);
-        p.velocity = std::max(p.velocity, norm(v));
+        p.velocity = std::max(p.velocity, magnitude(v));
         if (have_v) {
-            const Vec2 a = (v - v_prev) / (tm - tm_prev);
+            const Value a = (v - v_prev) / (tm - tm_prev);
             const double ta = 0.5 * (tm + tm_prev);
-            p.acceleration = std::max(p.acceleration, norm(a));
-            if (have_a) p.jerk = std::max(p.jerk, norm((a - a_prev) / (ta - ta_prev)));
+            p.acceleration = std::max(p.acceleration, magnitude(a));
+            if (have_a) p.jerk = std::max(p.jerk, magnitude((a - a_prev) / (ta - ta_prev)));
             a_prev = a;
             ta_prev = ta;
             have_a = true;
@@ -70,6 +41,24 @@ ActuatorDerivativePeaks pen_path_peaks(std::span<const Sample> samples) {
         have_v = true;
     }
     return p;
+}
+
+}  // namespace
+
+std::array<ActuatorDerivativePeaks, 2> actuator_peaks(const Kinematics& k, std::span<const Sample> samples) {
+    std::array<ActuatorDerivativePeaks, 2> peaks{};
+    const std::size_t n = samples.size();
+    if (n < 2) return peaks;
+    std::vector<Joints> q(n);
+    for (std::size_t i = 0; i < n; ++i)
+        if (!try_inverse(k, samples[i].position, q[i])) throw InputError(unreachable_reason(k, samples[i].position));
+    for (std::size_t axis = 0; axis < 2; ++axis)
+        peaks[axis] = derivative_peaks(samples, [&](std::size_t i) { return q[i][axis]; }, [](double x) { return std::abs(x); });
+    return peaks;
+}
+
+ActuatorDerivativePeaks pen_path_peaks(std::span<const Sample> samples) {
+    return derivative_peaks(samples, [&](std::size_t i) { return samples[i].position; }, [](Vec2 v) { return norm(v); });
 }
 
 namespace {
