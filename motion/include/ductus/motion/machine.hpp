@@ -138,7 +138,6 @@ struct SetpointSettings {
     friend bool operator==(const SetpointSettings&, const SetpointSettings&) = default;
 };
 
-/// Pen-up travel between gestures: a straight line in x, y with a trapezoidal speed profile.
 /// Limits on the pen's own motion in the page plane, whatever each motor does: what a driver like
 /// axicli bounds on an AxiDraw (speed and acceleration along the path, in every direction), next
 /// to the motors' own limits (the EiBotBoard's step rate). 0 = no such limit.
@@ -149,6 +148,7 @@ struct PenPathLimits {
     friend bool operator==(const PenPathLimits&, const PenPathLimits&) = default;
 };
 
+/// Pen-up travel between gestures: a straight line in x, y with a trapezoidal speed profile.
 struct TravelSettings {
     double velocity = 100.0;      ///< mm/s
     double acceleration = 1000.0; ///< mm/s²
