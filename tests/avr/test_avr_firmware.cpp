@@ -7,8 +7,6 @@
 // the firmware reports executed. The harness is a child process stopped by PID; every wait is bounded.
 #include <catch2/catch.hpp>
 
-#include <fcntl.h>
-#include <poll.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -25,6 +23,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "support/child_process.hpp"
 #include "support/run_command.hpp"
 
 extern "C" {
@@ -40,66 +39,20 @@ constexpr double kPi = 3.14159265358979323846;
 /// The harness in a child process; the pty path is the first line it prints, the JSON summary the last.
 class Harness {
 public:
-    Harness(const std::string& pulses, const std::vector<std::string>& extra) {
-        int out[2];
-        REQUIRE(::pipe(out) == 0);
-        std::vector<std::string> args = {DUCTUS_AVR_HARNESS, DUCTUS_ARM_ELF, "--pulses", pulses};
-        args.insert(args.end(), extra.begin(), extra.end());
-        pid_ = ::fork();
-        REQUIRE(pid_ >= 0);
-        if (pid_ == 0) {
-            ::dup2(out[1], STDOUT_FILENO);
-            ::close(out[0]);
-            ::close(out[1]);
-            const int null = ::open("/dev/null", O_WRONLY);
-            if (null >= 0) ::dup2(null, STDERR_FILENO);
-            std::vector<char*> argv;
-            for (auto& a : args) argv.push_back(a.data());
-            argv.push_back(nullptr);
-            ::execv(argv[0], argv.data());
-            ::_exit(127);
-        }
-        ::close(out[1]);
-        fd_ = out[0];
-        path_ = read_line(10.0);
-    }
-    Harness(const Harness&) = delete;
-    Harness& operator=(const Harness&) = delete;
-    ~Harness() {
-        if (pid_ > 0) {
-            ::kill(pid_, SIGKILL);
-            ::waitpid(pid_, nullptr, 0);
-        }
-        if (fd_ >= 0) ::close(fd_);
+    Harness(const std::string& pulses, const std::vector<std::string>& extra) : child_(arguments(pulses, extra)) {
+        path_ = child_.read_line(10.0);
     }
     [[nodiscard]] const std::string& pty() const { return path_; }
     /// SIGTERM, the summary, and the exit within 10 s (SIGKILL otherwise).
-    nlohmann::json stop() {
-        ::kill(pid_, SIGTERM);
-        const std::string summary = read_line(10.0);
-        for (int i = 0; i < 1000 && pid_ > 0; ++i) {
-            if (::waitpid(pid_, nullptr, WNOHANG) == pid_) pid_ = -1;
-            else ::usleep(10000);
-        }
-        return nlohmann::json::parse(summary, nullptr, false);
-    }
+    nlohmann::json stop() { return nlohmann::json::parse(child_.stop(), nullptr, false); }
 
 private:
-    std::string read_line(double timeout_s) {
-        std::string line;
-        const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(timeout_s);
-        while (std::chrono::steady_clock::now() < end) {
-            pollfd p{fd_, POLLIN, 0};
-            if (::poll(&p, 1, 50) <= 0) continue;
-            char c = 0;
-            if (::read(fd_, &c, 1) != 1) break;
-            if (c == '\n') return line;
-            line.push_back(c);
-        }
-        return line;
+    static std::vector<std::string> arguments(const std::string& pulses, const std::vector<std::string>& extra) {
+        std::vector<std::string> args = {DUCTUS_AVR_HARNESS, DUCTUS_ARM_ELF, "--pulses", pulses};
+        args.insert(args.end(), extra.begin(), extra.end());
+        return args;
     }
-    pid_t pid_ = -1;
-    int fd_ = -1;
+    ductus::test::PipedChild child_;
     std::string path_;
 };
 

@@ -3,16 +3,9 @@
 // `ductus sim serve arm` process (started by fork/exec, stopped by PID, every wait bounded).
 #include <catch2/catch.hpp>
 
-#include <fcntl.h>
-#include <poll.h>
-#include <signal.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
-#include <chrono>
-
 #include <nlohmann/json.hpp>
 
+#include "support/child_process.hpp"
 #include "support/run_command.hpp"
 
 using namespace ductus;
@@ -24,63 +17,13 @@ const std::string kLoops = std::string(DUCTUS_SOURCE_DATA_DIR) + "/examples/loop
 /// `ductus sim serve arm` in a child process; the pty path is the first line it prints.
 class ArmServer {
 public:
-    ArmServer() {
-        int out[2];
-        REQUIRE(::pipe(out) == 0);
-        pid_ = ::fork();
-        REQUIRE(pid_ >= 0);
-        if (pid_ == 0) {
-            ::dup2(out[1], STDOUT_FILENO);
-            ::close(out[0]);
-            ::close(out[1]);
-            const int null = ::open("/dev/null", O_WRONLY);
-            if (null >= 0) ::dup2(null, STDERR_FILENO);
-            ::execl(DUCTUS_BINARY, DUCTUS_BINARY, "sim", "serve", "arm", "--speed", "1", "--json", static_cast<char*>(nullptr));
-            ::_exit(127);
-        }
-        ::close(out[1]);
-        fd_ = out[0];
-        path_ = read_line(10.0);
-    }
-    ~ArmServer() { stop(); }
+    ArmServer() : child_({DUCTUS_BINARY, "sim", "serve", "arm", "--speed", "1", "--json"}) { path_ = child_.read_line(10.0); }
     /// SIGTERM, then the summary line it prints on the way out.
-    std::string stop() {
-        if (pid_ <= 0) return {};
-        ::kill(pid_, SIGTERM);
-        std::string summary = read_line(10.0);
-        for (int i = 0; i < 500; ++i) {
-            if (::waitpid(pid_, nullptr, WNOHANG) == pid_) {
-                pid_ = -1;
-                break;
-            }
-            ::usleep(10000);
-        }
-        if (pid_ > 0) {
-            ::kill(pid_, SIGKILL);
-            ::waitpid(pid_, nullptr, 0);
-            pid_ = -1;
-        }
-        ::close(fd_);
-        return summary;
-    }
+    std::string stop() { return child_.stop(); }
     [[nodiscard]] const std::string& path() const { return path_; }
 
 private:
-    std::string read_line(double timeout_s) {
-        std::string line;
-        const auto t0 = std::chrono::steady_clock::now();
-        while (std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() < timeout_s) {
-            pollfd p{fd_, POLLIN, 0};
-            if (::poll(&p, 1, 50) <= 0) continue;
-            char c = 0;
-            if (::read(fd_, &c, 1) != 1) break;
-            if (c == '\n') return line;
-            line += c;
-        }
-        return line;
-    }
-    pid_t pid_ = -1;
-    int fd_ = -1;
+    test::PipedChild child_;
     std::string path_;
 };
 
