@@ -75,8 +75,7 @@ double firmware_floor_speed(const FirmwareLimits& lim, const Axes& unit) {
 
 FirmwareLimits firmware_limits(const MachineProfile& m) {
     FirmwareLimits f;
-    const double accel = m.gcode.acceleration > 0.0 ? m.gcode.acceleration
-                                                    : std::min(m.actuators[0].acceleration, m.actuators[1].acceleration);
+    const double accel = m.firmware_acceleration();
     f.acceleration = {accel, accel, m.pen.z_acceleration};
     f.max_rate = {m.actuators[0].velocity, m.actuators[1].velocity, m.pen.z_feed / 60.0};
     f.junction_deviation = m.gcode.junction_deviation;

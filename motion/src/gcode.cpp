@@ -176,8 +176,7 @@ public:
         const double at_floor = moved_mm / floor_feed;  // the longest the G1 can take
         // The G1 takes at least what the firmware needs to start and stop over it (or the axes'
         // rate allow): the dwell is the rest, on the firmware's grid.
-        const double accel = m_.gcode.acceleration > 0.0 ? m_.gcode.acceleration
-                                                         : std::min(m_.actuators[0].acceleration, m_.actuators[1].acceleration);
+        const double accel = m_.firmware_acceleration();
         const double fastest = std::min(m_.actuators[0].velocity, m_.actuators[1].velocity);
         const double shortest = std::min(at_floor, std::max(2.0 * std::sqrt(moved_mm / accel), moved_mm / fastest));
         double dwell_ms = 0.0, runs = 0.0, move_s = at_floor;
@@ -352,8 +351,7 @@ void emit_draw(GcodeWriter& w, const PlacedGesture& g, const MachineProfile& m, 
     // The written endpoints are rounded to µm: keep that rounding inside the tolerance.
     const double tol = std::max(m.gcode.chord_tolerance - 0.75 * kCoordStep, 0.25 * m.gcode.chord_tolerance);
     const double tol2 = tol * tol;
-    const double accel = m.gcode.acceleration > 0.0 ? m.gcode.acceleration
-                                                    : std::min(m.actuators[0].acceleration, m.actuators[1].acceleration);
+    const double accel = m.firmware_acceleration();
     const double max_len = m.gcode.max_segment;
     const double speed_tol = m.gcode.speed_tolerance;
     const double min_span_s = m.gcode.min_segment_s;
@@ -465,8 +463,7 @@ void emit_draw(GcodeWriter& w, const PlacedGesture& g, const MachineProfile& m, 
 /// Counts where the firmware would not run the planned feeds: junction speed below the feeds on
 /// both sides, and speeds it could not stop from within its look-ahead.
 void check_firmware_limits(const std::vector<Segment>& seg, const MachineProfile& m, ProgramReport& r) {
-    const double accel = m.gcode.acceleration > 0.0 ? m.gcode.acceleration
-                                                    : std::min(m.actuators[0].acceleration, m.actuators[1].acceleration);
+    const double accel = m.firmware_acceleration();
     for (std::size_t i = 1; i < seg.size(); ++i) {
         if (seg[i].from != seg[i - 1].to) continue;  // a dwell or pen lift in between: a stop anyway
         const Vec2 u1 = (seg[i - 1].to - seg[i - 1].from) / seg[i - 1].length;

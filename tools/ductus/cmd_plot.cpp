@@ -100,8 +100,7 @@ std::vector<std::string> settings_warnings(const motion::MachineProfile& m, cons
     if (m.kinematics.kind == motion::KinematicsKind::cartesian) {
         cmp(110, m.actuators[0].velocity * 60.0, "x max rate, mm/min");
         cmp(111, m.actuators[1].velocity * 60.0, "y max rate, mm/min");
-        const double acc = m.gcode.acceleration > 0 ? m.gcode.acceleration
-                                                     : std::min(m.actuators[0].acceleration, m.actuators[1].acceleration);
+        const double acc = m.firmware_acceleration();
         cmp(120, acc, "x acceleration, mm/s²");
         cmp(121, acc, "y acceleration, mm/s²");
     }

@@ -1,6 +1,7 @@
 #pragma once
 // A machine profile: what one plotter or arm can do. Value type, loaded from JSON (docs/machines.md);
 // presets ship under data/machines/*.json and are compiled into the library.
+#include <algorithm>
 #include <array>
 #include <optional>
 #include <string>
@@ -189,6 +190,10 @@ struct MachineProfile {
     PenChangeSettings pen_change;
     Vec2 home{0.0, 0.0};  ///< where the program starts and ends (machine mm)
     [[nodiscard]] Vec2 park() const { return pen_change.park.value_or(home); }
+    /// The acceleration a G-code firmware plans with: gcode.acceleration, else the smaller actuator limit.
+    [[nodiscard]] double firmware_acceleration() const {
+        return gcode.acceleration > 0.0 ? gcode.acceleration : std::min(actuators[0].acceleration, actuators[1].acceleration);
+    }
     friend bool operator==(const MachineProfile&, const MachineProfile&) = default;
 };
 
