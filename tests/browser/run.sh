@@ -29,7 +29,12 @@ timeout 120 "$ductus" train dpp "$data/A.gml" "$data/N.gml" -o "$work/jules.dpp"
   --augment 12 --layers 2 --hidden 16 --mixtures 3 --epochs 4 --seq 8 --batch 8 --seed 3 -q >/dev/null 2>"$work/train.err" || {
   cat "$work/train.err" >&2; exit 1; }
 
-"$ductus" studio --model "$work/jules.dpp" --prime "$data/A.gml" --machine grbl-servo --port sim:grbl \
+# And a tiny shape model, for generating a tag.
+timeout 120 "$ductus" train vtp "$data/A.gml" "$data/N.gml" -o "$work/shapes.vtp" \
+  --augment 6 --layers 1 --hidden 16 --mixtures 3 --seq 10 --epochs 2 --seed 3 -q >/dev/null 2>"$work/train.err" || {
+  cat "$work/train.err" >&2; exit 1; }
+
+"$ductus" studio --model "$work/jules.dpp" --model "$work/shapes.vtp" --prime "$data/A.gml" --machine grbl-servo --port sim:grbl \
   --sim-speed 8 --listen 127.0.0.1:0 >"$work/studio.out" 2>"$work/studio.err" &
 pid=$!
 echo "$pid" >"$out/studio.pid"

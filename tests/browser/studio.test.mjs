@@ -1,5 +1,6 @@
 // Headless Chromium against a running `ductus studio`: add and drag targets, watch the trajectory
-// and the speed plot change, change the seed, set θ by hand, take a screenshot, plot to sim:grbl.
+// and the speed plot change, change the seed, set θ by hand, take a screenshot, plot to sim:grbl,
+// generate a tag from a shape model.
 // Usage: node studio.test.mjs URL OUT_DIR
 import { chromium } from 'playwright-core';
 import { mkdtempSync, rmSync } from 'node:fs';
@@ -110,6 +111,19 @@ try {
   assert.equal(await page.getAttribute('#plot-state', 'data-state'), 'done', final);
   assert.equal(await page.evaluate(() => document.getElementById('plot-progress').value), 1);
   await page.screenshot({ path: join(outDir, 'studio-plotted.png') });
+
+  step('generate a tag from the shape model, primed with an example');
+  assert.equal(await page.inputValue('#vtp'), 'shapes.vtp', 'the shape model is listed apart from the style models');
+  n = await updates();
+  await page.selectOption('#prime-vtp', ['A.gml']);
+  await page.fill('#gen-targets', '24');
+  await page.click('#generate');
+  await settled(n);
+  assert.match(await page.textContent('#generate-message'), /^generated \d+ targets/);
+  assert.notEqual(await page.textContent('#target-count'), '7', 'the tag replaces the drawing');
+  assert.ok(Number(await page.textContent('#target-count')) >= 2);
+  assert.notEqual((await paths()).traj, own.traj, 'the tag is drawn');
+  await page.screenshot({ path: join(outDir, 'studio-generated.png') });
   assert.deepEqual(errors, [], 'no script errors');
   step(`ok (${final})`);
 } finally {

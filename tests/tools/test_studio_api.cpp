@@ -164,6 +164,45 @@ TEST_CASE("studio serves its page and config, trajectory, stylise, compile and l
     CHECK(studio.stop() == 0);  // SIGTERM: a clean exit
 }
 
+TEST_CASE("studio generates a tag from a shape and a style model, primed, as ductus generate does", "[studio][vtp]") {
+    TempDir dir;
+    const std::string letters = std::string(DUCTUS_SHARED_DATA_DIR) + "/handwriting/";
+    const std::string vtp = dir.file("shapes.vtp"), dpp = write_model(dir);
+    REQUIRE(run_ductus("train vtp " + letters + "jules/A.gml " + letters + "max/C.gml -o " + vtp +
+                       " --augment 4 --layers 1 --hidden 16 --mixtures 3 --seq 10 --epochs 2 -q")
+                .exit_code == 0);
+    const std::string o_prime = letters + "max/O.gml", q_prime = letters + "max/Q.gml";
+    StudioProcess studio({"--model", dpp, "--model", vtp, "--prime", o_prime, "--prime", q_prime, "--sim-speed", "0"});
+    const int port = studio.port();
+    const json cfg = json::parse(http_request(port, "GET", "/api/config").body);
+    REQUIRE(cfg["models"].size() == 2);
+    CHECK(cfg["models"][1]["kind"] == "vtp");
+
+    const json req{{"vtp", "shapes.vtp"}, {"dpp", "tiny.dpp"}, {"targets", 30}, {"seed", 3}, {"bias", 0.5},
+                   {"prime_vtp", {"O.gml", "Q.gml"}}, {"prime_dpp", "O.gml"}};
+    const json a = post(port, "/api/generate", req);
+    // The same tag as the command line's, for the same models, examples, seed and bias.
+    REQUIRE(run_ductus("generate --vtp " + vtp + " --dpp " + dpp + " --targets 30 --seed 3 --bias 0.5 --prime-vtp " + o_prime + " " +
+                       q_prime + " --prime-dpp " + o_prime + " -o " + dir.file("cli.json"))
+                .exit_code == 0);
+    CHECK(a["plan"] == json::parse(slurp(dir.file("cli.json"))));
+    CHECK(a["trajectory"]["samples"].get<std::size_t>() > 10);
+    CHECK(post(port, "/api/generate", req)["plan"] == a["plan"]);  // same seed, same tag
+    json other = req;
+    other["prime_vtp"] = {"Q.gml"};
+    CHECK(post(port, "/api/generate", other)["plan"] != a["plan"]);  // the shape prime matters
+
+    // Wrong kinds and names: a 400 naming the field.
+    auto field = [&](const json& body) { return post(port, "/api/generate", body, 400)["field"].get<std::string>(); };
+    CHECK(field({{"vtp", "tiny.dpp"}}) == "vtp");
+    CHECK(field({{"dpp", "shapes.vtp"}}) == "dpp");
+    CHECK(field({{"prime_vtp", {"nothing.gml"}}}) == "prime_vtp");
+    CHECK(field({{"prime_vtp", "O.gml"}}) == "prime_vtp");
+    CHECK(field({{"targets", 1}}) == "targets");
+    CHECK(post(port, "/api/stylise", {{"plan", plan_to_json(zigzag(4))}, {"model", "shapes.vtp"}}, 400)["field"] == "model");
+    CHECK(studio.stop() == 0);
+}
+
 TEST_CASE("studio refuses bad requests with a 400 naming the field and stays up", "[studio]") {
     TempDir dir;
     StudioProcess studio({"--model", write_model(dir), "--sim-speed", "0"});

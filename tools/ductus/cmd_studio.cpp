@@ -71,7 +71,8 @@ void run_studio(const StudioOptions& o) {
     config.sim_speed = o.sim_speed;
     for (const auto& path : o.models) {
         auto model = std::make_shared<rmdn::Model>(rmdn::parse_model(read_input(path), path));
-        if (model->kind != "dpp") throw InputError(path + ": a '" + model->kind + "' model cannot stylise; train one with 'ductus train dpp'");
+        if (model->kind != "dpp" && model->kind != "vtp")
+            throw InputError(path + ": a '" + model->kind + "' model; the studio takes style (dpp) and shape (vtp) models");
         config.models.push_back({stem(path), std::move(model)});
     }
     for (const auto& path : o.primes) config.primes.push_back({stem(path), load_plan_input(path)});
@@ -141,7 +142,7 @@ void setup_studio(CLI::App& root) {
     auto o = std::make_shared<StudioOptions>();
     CLI::App* cmd = root.add_subcommand("studio", "A local web page: place targets, see the stylised trajectory and its speed live, "
                                                   "export or plot it (docs/studio.md)");
-    cmd->add_option("--model", o->models, "Style model(s) (.dpp from ductus train dpp) the page can choose from");
+    cmd->add_option("--model", o->models, "Models the page can choose from: style models (.dpp, ductus train dpp) stylise and generate, shape models (.vtp, ductus train vtp) generate new tags");
     cmd->add_option("--prime", o->primes, "Priming example(s): plan or drawing files the page can choose from");
     cmd->add_option("-m,--machine", o->machine, "Machine preset or profile JSON (work area, compile, plot)")->capture_default_str();
     cmd->add_option("-p,--port", o->port, "Where Plot streams: serial port, pty, tcp://host:port, sim:grbl or sim:ebb")->capture_default_str();

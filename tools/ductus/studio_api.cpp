@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <exception>
+#include <mutex>
 #include <optional>
 
 #include <nlohmann/json.hpp>
@@ -14,6 +15,7 @@
 #include "ductus/planner/plan_json.hpp"
 #include "ductus/planner/reconstruct.hpp"
 #include "ductus/planner/rmdn_dpp.hpp"
+#include "ductus/planner/rmdn_vtp.hpp"
 #include "ductus/planner/sigma_lognormal.hpp"
 #include "ductus/planner/trajectory.hpp"
 #include "preview.hpp"
@@ -166,6 +168,38 @@ json model_info(const StudioModel& m) {
             {"mixtures", m.model->shape.mixtures}};
 }
 
+/// The loaded model named in field `field` (the first of `kind` when the field is absent), of that kind.
+const StudioModel& model_field(const StudioConfig& config, const json& j, const char* field, const std::string& kind) {
+    const StudioModel* first = nullptr;
+    for (const auto& m : config.models)
+        if (m.model->kind == kind && first == nullptr) first = &m;
+    const std::string name = string_field(j, field, first ? first->name : "");
+    for (const auto& m : config.models) {
+        if (m.name != name) continue;
+        if (m.model->kind != kind)
+            fail(field, "'" + name + "' is a " + m.model->kind + " model; '" + field + "' needs a " + kind + " model");
+        return m;
+    }
+    if (first == nullptr)
+        fail(field, "no " + kind + " model loaded (start the studio with --model " + (kind == "dpp" ? "STYLE.dpp" : "SHAPES.vtp") + ")");
+    fail(field, "no model named '" + name + "'");
+}
+
+/// A priming example the studio was started with (--prime), by name; `field` names the request field.
+const Plan& prime_named(const StudioConfig& config, const std::string& name, const char* field) {
+    for (const auto& p : config.primes)
+        if (p.name == name) return p.plan;
+    fail(field, "no priming example named '" + name + "'");
+}
+
+/// A non-negative integer seed in field "seed", or `fallback`.
+std::uint64_t seed_field(const json& j, std::uint64_t fallback) {
+    const auto seed = j.find("seed");
+    if (seed == j.end() || seed->is_null()) return fallback;
+    if (!seed->is_number_unsigned()) fail("seed", "'seed' must be a non-negative integer");
+    return seed->get<std::uint64_t>();
+}
+
 json machine_info(const motion::MachineProfile& m) {
     return {{"name", m.name},
             {"work_area", {{"min", {m.work_area.min.x, m.work_area.min.y}}, {"max", {m.work_area.max.x, m.work_area.max.y}}}},
@@ -241,23 +275,9 @@ StudioReply StudioApi::dispatch(std::string_view method, std::string_view path, 
     if (path == "/api/stylise") {
         const json j = parse_body(body);
         const Plan plan = plan_field(j);
-        const std::string model_name = string_field(j, "model", config_.models.empty() ? "" : config_.models.front().name);
-        const StudioModel* model = nullptr;
-        for (const auto& m : config_.models) {
-            if (m.name == model_name) model = &m;
-        }
-        if (model == nullptr) {
-            fail("model", config_.models.empty() ? "no style model loaded (start the studio with --model STYLE.dpp)"
-                                                 : "no model named '" + model_name + "'");
-        }
+        const StudioModel& model = model_field(config_, j, "model", "dpp");
         rmdn::PredictOptions po;
-        const auto seed = j.find("seed");
-        if (seed != j.end() && !seed->is_null()) {
-            if (!seed->is_number_integer() || (seed->is_number_integer() && !seed->is_number_unsigned() && seed->get<std::int64_t>() < 0)) {
-                fail("seed", "'seed' must be a non-negative integer");
-            }
-            po.seed = seed->get<std::uint64_t>();
-        }
+        po.seed = seed_field(j, po.seed);
         po.bias = number_field(j, "bias", 0.0, 0.0, 100.0);
         const auto ml = j.find("most_likely");
         if (ml != j.end() && !ml->is_null()) {
@@ -265,17 +285,44 @@ StudioReply StudioApi::dispatch(std::string_view method, std::string_view path, 
             po.most_likely = ml->get<bool>();
         }
         const std::string prime_name = string_field(j, "prime", "");
-        if (!prime_name.empty()) {
-            for (const auto& p : config_.primes) {
-                if (p.name == prime_name) po.prime = &p.plan;
-            }
-            if (po.prime == nullptr) fail("prime", "no priming example named '" + prime_name + "'");
-        }
+        if (!prime_name.empty()) po.prime = &prime_named(config_, prime_name, "prime");
         Plan out;
         {
-            std::lock_guard lock(*model->lock);
-            out = rmdn::stylise(*model->model, plan, po);
+            std::lock_guard lock(*model.lock);
+            out = rmdn::stylise(*model.model, plan, po);
         }
+        return json_reply({{"plan", plan_to_json(out)}, {"trajectory", trajectory_json(out, rate_field(j))}});
+    }
+    if (path == "/api/generate") {
+        // A new tag: targets from a shape model (VTP) primed with the chosen examples (their style
+        // code conditions every step), dynamics from a style model (DPP), as `ductus generate`.
+        const json j = parse_body(body);
+        const StudioModel& vtp = model_field(config_, j, "vtp", "vtp");
+        const StudioModel& dpp = model_field(config_, j, "dpp", "dpp");
+        std::vector<Plan> primes;
+        if (const auto it = j.find("prime_vtp"); it != j.end() && !it->is_null()) {
+            if (!it->is_array() || it->size() > 16) fail("prime_vtp", "'prime_vtp' must be a list of up to 16 priming example names");
+            for (const json& name : *it) {
+                if (!name.is_string()) fail("prime_vtp", "'prime_vtp' must hold example names (strings)");
+                primes.push_back(prime_named(config_, name.get<std::string>(), "prime_vtp"));
+            }
+        }
+        rmdn::GenerateOptions g;
+        g.targets.targets = static_cast<std::size_t>(number_field(j, "targets", 40, 2, 2000));
+        g.targets.seed = seed_field(j, 1);
+        g.targets.bias = number_field(j, "bias", 0.0, 0.0, 100.0);
+        g.targets.primes = primes;
+        g.dynamics.seed = g.targets.seed ^ 0x9e3779b97f4a7c15ULL;  // as ductus generate: independent of the target draws
+        g.dynamics.bias = g.targets.bias;
+        const std::string prime_dpp = string_field(j, "prime_dpp", "");
+        if (!prime_dpp.empty()) g.dynamics.prime = &prime_named(config_, prime_dpp, "prime_dpp");
+        g.size = number_field(j, "size", 100.0, 1.0, 2000.0);
+        Plan out;
+        {
+            std::scoped_lock lock(*vtp.lock, *dpp.lock);
+            out = rmdn::generate(*vtp.model, *dpp.model, g);
+        }
+        check_duration(out, "plan");
         return json_reply({{"plan", plan_to_json(out)}, {"trajectory", trajectory_json(out, rate_field(j))}});
     }
     if (path == "/api/compile") {

@@ -274,6 +274,28 @@ async function exportAs(kind) {
   } catch (e) { setStatus(e.message); }
 }
 
+// A new tag from the shape and style models, centred on the work area; its generated Δt and θ
+// become the user's own (choose a style model again to restylise it).
+async function generateTag() {
+  try {
+    const r = await api('/api/generate', {
+      vtp: $('vtp').value, dpp: $('model').value || null, targets: Number($('gen-targets').value),
+      seed: Number($('seed').value), bias: Number($('bias').value),
+      prime_vtp: Array.from($('prime-vtp').selectedOptions, (o) => o.value), prime_dpp: $('prime').value || null,
+    });
+    const pts = r.plan.gestures.flatMap((g) => g.targets);
+    const xs = pts.map((p) => p[0]), ys = pts.map((p) => p[1]);
+    const wa = state.config.machine.work_area;
+    const dx = (wa.min[0] + wa.max[0]) / 2 - (Math.min(...xs) + Math.max(...xs)) / 2;
+    const dy = (wa.min[1] + wa.max[1]) / 2 - (Math.min(...ys) + Math.max(...ys)) / 2;
+    for (const g of r.plan.gestures) g.targets = g.targets.map(([x, y]) => [x + dx, y + dy]);
+    setGesturesFromPlan(r.plan);
+    $('model').value = '';
+    $('generate-message').textContent = `generated ${pts.length} targets in ${r.plan.gestures.length} gestures`;
+    drawTargets(); drawStrokePanel(); requestUpdate();
+  } catch (e) { $('generate-message').textContent = e.message; }
+}
+
 // ---- plotting ---------------------------------------------------------------------------------
 function showPlot(s) {
   const running = s.state === 'running' || s.state === 'connecting' || s.state === 'paused';
@@ -301,16 +323,26 @@ async function plotCommand(path, body) {
 async function init() {
   const cfg = await api('/api/config');
   state.config = cfg;
-  for (const m of cfg.models) {
+  const styles = cfg.models.filter((m) => m.kind !== 'vtp'), shapes = cfg.models.filter((m) => m.kind === 'vtp');
+  for (const m of styles) {
     const o = document.createElement('option');
     o.value = m.name; o.textContent = `${m.name} (${m.layers}×${m.hidden})`;
     $('model').appendChild(o);
   }
-  if (cfg.models.length > 0) $('model').value = cfg.models[0].name;
-  for (const p of cfg.primes) {
+  if (styles.length > 0) $('model').value = styles[0].name;
+  if (shapes.length > 0) $('vtp').innerHTML = '';
+  for (const m of shapes) {
     const o = document.createElement('option');
-    o.value = p; o.textContent = p;
-    $('prime').appendChild(o);
+    o.value = m.name; o.textContent = `${m.name} (${m.layers}×${m.hidden})`;
+    $('vtp').appendChild(o);
+  }
+  $('generate').disabled = shapes.length === 0 || styles.length === 0;
+  for (const p of cfg.primes) {
+    for (const id of ['prime', 'prime-vtp']) {
+      const o = document.createElement('option');
+      o.value = p; o.textContent = p;
+      $(id).appendChild(o);
+    }
   }
   const wa = cfg.machine.work_area;
   const w = wa.max[0] - wa.min[0], h = wa.max[1] - wa.min[1], pad = 0.03 * Math.max(w, h);
@@ -354,6 +386,7 @@ async function init() {
       drawTargets(); requestUpdate();
     } catch (e) { setStatus(e.message); }
   });
+  $('generate').addEventListener('click', generateTag);
   $('export-plan').addEventListener('click', () => exportAs('plan'));
   $('export-svg').addEventListener('click', () => exportAs('svg'));
   $('export-gcode').addEventListener('click', () => exportAs('gcode'));
