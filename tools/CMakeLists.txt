@@ -1,5 +1,7 @@
-# The ductus CLI: every file in ductus/ is compiled in; subcommands register themselves (command.hpp).
-file(GLOB DUCTUS_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/ductus/*.cpp)
+# The ductus CLI: every file under ductus/ is compiled in; subcommands register themselves
+# (command.hpp). ductus/ holds what commands share, commands/ the subcommands, bench/ the
+# benchmarks, studio/ the local web studio.
+file(GLOB_RECURSE DUCTUS_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/ductus/*.cpp)
 add_executable(ductus ${DUCTUS_CLI_SOURCES})
 target_include_directories(ductus PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/ductus)
 target_link_libraries(ductus PRIVATE ductus_options ductus::planner ductus::motion ductus::firmware_link
@@ -32,7 +34,7 @@ add_dependencies(ductus ductus_build_info)
 find_path(HTTPLIB_INCLUDE_DIR httplib.h PATHS /usr/include REQUIRED)
 target_include_directories(ductus SYSTEM PRIVATE ${HTTPLIB_INCLUDE_DIR})
 pkg_check_modules(CPP_HTTPLIB REQUIRED cpp-httplib)
-set_source_files_properties(ductus/cmd_studio.cpp PROPERTIES COMPILE_OPTIONS "${CPP_HTTPLIB_CFLAGS}")
+set_source_files_properties(ductus/studio/cmd_studio.cpp PROPERTIES COMPILE_OPTIONS "${CPP_HTTPLIB_CFLAGS}")
 target_link_libraries(ductus PRIVATE ${CPP_HTTPLIB_LINK_LIBRARIES})
 file(GLOB DUCTUS_STUDIO_WEB CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/studio/web/*)
 set(DUCTUS_STUDIO_ASSETS ${CMAKE_CURRENT_BINARY_DIR}/studio_assets.cpp)

@@ -21,7 +21,7 @@ foreach(source ${fuzz_sources})
   target_link_libraries(${name} PRIVATE ductus_options ${module} nlohmann_json::nlohmann_json Threads::Threads)
   if(name STREQUAL "fuzz_studio_api")
     # The studio API lives in the CLI's sources: compile the files it needs (not the HTTP server).
-    foreach(file studio_api studio_plot connect preview plot_program motion_cli io inputs)
+    foreach(file studio/studio_api studio/studio_plot connect preview plot_program motion_cli io inputs)
       target_sources(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tools/ductus/${file}.cpp)
     endforeach()
     target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/tools/ductus)

@@ -1,4 +1,4 @@
-// Fuzz target: the studio's JSON API (tools/ductus/studio_api.cpp) as the HTTP server calls it.
+// Fuzz target: the studio's JSON API (tools/ductus/studio/studio_api.cpp) as the HTTP server calls it.
 // The first byte picks the request (every POST endpoint but /api/plot/*, which starts a plotting
 // thread, plus GETs of pages and paths), the rest is the body. The API must answer every request
 // with a reply (4xx for bad ones): a 500 (an unexpected exception inside) is a finding. No style model is
@@ -10,8 +10,8 @@
 
 #include "ductus/motion/machine.hpp"
 #include "fuzz_support.hpp"
-#include "studio_api.hpp"
-#include "studio_assets.hpp"
+#include "studio/studio_api.hpp"
+#include "studio/studio_assets.hpp"
 
 namespace ductus::cli {
 // The page's files are generated into the ductus build; the API only looks them up.

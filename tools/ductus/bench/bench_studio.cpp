@@ -12,7 +12,7 @@
 #include "command.hpp"
 #include "ductus/motion/machine.hpp"
 #include "ductus/planner/plan_json.hpp"
-#include "studio_api.hpp"
+#include "studio/studio_api.hpp"
 
 namespace ductus::cli {
 namespace {
