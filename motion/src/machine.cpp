@@ -318,6 +318,7 @@ MachineProfile machine_from_json(const json& j, std::string_view source) {
         Reader pr(*pp, source, "pen_path");
         m.pen_path.velocity = pr.number("velocity", m.pen_path.velocity);
         m.pen_path.acceleration = pr.number("acceleration", m.pen_path.acceleration);
+        m.pen_path.junction_deviation = pr.number("junction_deviation", m.pen_path.junction_deviation);
         pr.finish();
     }
     r.finish();
@@ -429,7 +430,8 @@ void validate(const MachineProfile& m, std::string_view source) {
     }
     positive(source, "travel.velocity", m.travel.velocity);
     positive(source, "travel.acceleration", m.travel.acceleration);
-    for (const auto& [key, v] : {std::pair{"pen_path.velocity", m.pen_path.velocity}, std::pair{"pen_path.acceleration", m.pen_path.acceleration}})
+    for (const auto& [key, v] : {std::pair{"pen_path.velocity", m.pen_path.velocity}, std::pair{"pen_path.acceleration", m.pen_path.acceleration},
+                                 std::pair{"pen_path.junction_deviation", m.pen_path.junction_deviation}})
         if (!(v >= 0.0) || !std::isfinite(v)) fail(source, key, "must be ≥ 0 (0 = no limit), got " + fmt(v));
     if (!w.contains(m.home)) fail(source, "home", "must lie inside the work area");
     if (m.pen_change.park) {
@@ -508,7 +510,10 @@ json machine_to_json(const MachineProfile& m) {
         j["setpoints"]["pen_down_us"] = m.setpoints.pen_down_us;
     }
     j["travel"] = {{"velocity", m.travel.velocity}, {"acceleration", m.travel.acceleration}};
-    if (m.pen_path.any()) j["pen_path"] = {{"velocity", m.pen_path.velocity}, {"acceleration", m.pen_path.acceleration}};
+    if (m.pen_path.any() || m.pen_path.junction_deviation > 0.0)
+        j["pen_path"] = {{"velocity", m.pen_path.velocity},
+                         {"acceleration", m.pen_path.acceleration},
+                         {"junction_deviation", m.pen_path.junction_deviation}};
     j["page"] = {{"y", m.page.y_down ? "down" : "up"}, {"origin", point_json(m.page.origin)}};
     if (m.pen_change.park || !m.pen_change.pens.empty()) {
         json pc = json::object();

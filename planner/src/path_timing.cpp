@@ -1,6 +1,7 @@
 #include "ductus/planner/path_timing.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <functional>
 #include <numbers>
@@ -18,6 +19,11 @@ void require_positive(double v, const char* name) {
     if (!(v > 0.0) || !std::isfinite(v)) throw InputError(std::string("path timing: ") + name + " must be a positive number");
 }
 
+Vec2 unit(Vec2 v) {
+    const double n = norm(v);
+    return n > 0.0 ? v / n : Vec2{};
+}
+
 /// GRBL's junction speed for the turn from direction u1 to u2 (unit vectors): the angle between
 /// −u1 and u2 is θ, v² = a·δ·sin(θ/2)/(1 − sin(θ/2)); straight on is unlimited.
 double junction_speed(Vec2 u1, Vec2 u2, double accel, double deviation) {
@@ -26,41 +32,71 @@ double junction_speed(Vec2 u1, Vec2 u2, double accel, double deviation) {
     return std::sqrt(accel * deviation * s / (1.0 - s));
 }
 
-constexpr double kMaxSamples = 2e8;  // ≈ 10 GB of samples: beyond this the input, not the machine, is wrong
-
-Vec2 unit(Vec2 v) {
-    const double n = norm(v);
-    return n > 0.0 ? v / n : Vec2{};
+/// The speed through vertex i of a polyline as a curve: no faster than a circle tangent to both
+/// segments within half the shorter one allows at `accel` (v² ≤ a·R, R = ½·L·tan(θ/2), as Klipper
+/// bounds it). The junction model alone grants a fine polyline of a small curve √(8aδ)/φ per
+/// vertex, far more than the curve's own radius allows.
+double round_speed(const std::vector<Vec2>& pts, std::size_t i, double accel) {
+    const Vec2 d1 = pts[i] - pts[i - 1], d2 = pts[i + 1] - pts[i];
+    const double l1 = norm(d1), l2 = norm(d2);
+    const double c = dot(d1, d2) / (l1 * l2);
+    const double sin_half = std::sqrt(std::clamp(0.5 * (1.0 + c), 0.0, 1.0));  // sin(θ/2)
+    const double cos_half = std::sqrt(std::clamp(0.5 * (1.0 - c), 0.0, 1.0));
+    if (!(cos_half > 0.0)) return std::numeric_limits<double>::infinity();
+    return std::sqrt(accel * 0.5 * std::min(l1, l2) * sin_half / cos_half);
 }
 
-/// The bells of one stroke: bell k moves the pen L_k along the path from arc A_k, from T_k for D_k.
-/// Neighbours may overlap, by at most half the shorter one, so at most two are active at a time.
+/// The junction model's speed at vertex i.
+double vertex_junction_speed(const std::vector<Vec2>& pts, std::size_t i, double accel, double deviation) {
+    return junction_speed(unit(pts[i] - pts[i - 1]), unit(pts[i + 1] - pts[i]), accel, deviation);
+}
+
+constexpr double kMaxSamples = 2e8;  // ≈ 10 GB of samples: beyond this the input, not the machine, is wrong
+
+/// The bells of one stroke: bell k moves the pen L_k along the path from arc A_k (the lengths
+/// before it), from T_k for D_k. The arc reached at t is the sum of every bell's progress, as ΣΛ
+/// strokes' displacements add: starts and ends stay in order, so the bells that have ended are a
+/// prefix and at most kMaxActive run at once.
 class BellChain {
 public:
+    static constexpr std::size_t kMaxActive = 8;
     explicit BellChain(const SpeedBell& bell) : bell_(bell) {}
+    /// Bell k after the others, at first without overlap (starting where the last one ends).
     void add(double start_arc, double length, double duration) {
         a_.push_back(start_arc);
         l_.push_back(length);
         d_.push_back(duration);
-        t_.push_back(t_.empty() ? 0.0 : t_.back() + d_[d_.size() - 2]);
+        t_.push_back(e_.empty() ? 0.0 : e_.back());
+        e_.push_back(t_.back() + duration);
     }
-    void set_overlap(std::size_t k, double overlap) {
-        t_[k] = t_[k - 1] + d_[k - 1] - overlap;
+    void set_start(std::size_t k, double start) {
+        t_[k] = start;
+        e_[k] = start + d_[k];
     }
-    [[nodiscard]] double end() const { return t_.back() + d_.back(); }
+    [[nodiscard]] double start(std::size_t k) const { return t_[k]; }
+    [[nodiscard]] double end() const { return e_.back(); }
+    /// The earliest start bell k may have: not before the one before it starts, not ending before
+    /// it ends, and never more than kMaxActive at once.
+    [[nodiscard]] double earliest_start(std::size_t k) const {
+        double lo = std::max(t_[k - 1], e_[k - 1] - d_[k]);
+        if (k >= kMaxActive) lo = std::max(lo, e_[k - kMaxActive]);
+        return std::min(lo, e_[k - 1]);
+    }
 
-    /// Arc length reached at time t (and the speed then).
-    double arc_at(double t, double* speed = nullptr) const {
-        std::size_t k = static_cast<std::size_t>(std::upper_bound(t_.begin(), t_.end(), t) - t_.begin());
-        k = k == 0 ? 0 : k - 1;
-        double s = a_[k] + l_[k] * bell_.progress((t - t_[k]) / d_[k]);
-        double v = l_[k] / d_[k] * bell_.speed((t - t_[k]) / d_[k]);
-        if (k > 0 && t < t_[k - 1] + d_[k - 1]) {  // the previous bell still running
-            const double u = (t - t_[k - 1]) / d_[k - 1];
-            s -= l_[k - 1] * (1.0 - bell_.progress(u));
-            v += l_[k - 1] / d_[k - 1] * bell_.speed(u);
+    /// Arc length reached at time t (and the speed and acceleration along the path then).
+    double arc_at(double t, double* speed = nullptr, double* accel = nullptr) const {
+        const auto started = static_cast<std::size_t>(std::upper_bound(t_.begin(), t_.end(), t) - t_.begin());
+        const std::size_t last = started == 0 ? 0 : started - 1;
+        const auto first = std::min(static_cast<std::size_t>(std::upper_bound(e_.begin(), e_.end(), t) - e_.begin()), last);
+        double s = a_[first], v = 0.0, acc = 0.0;
+        for (std::size_t j = first; j <= last; ++j) {
+            const double u = (t - t_[j]) / d_[j];
+            s += l_[j] * bell_.progress(u);
+            v += l_[j] / d_[j] * bell_.speed(u);
+            acc += l_[j] / (d_[j] * d_[j]) * bell_.acceleration(u);
         }
         if (speed) *speed = v;
+        if (accel) *accel = acc;
         return s;
     }
 
@@ -74,45 +110,54 @@ public:
         return hi;
     }
 
-    /// The largest overlap of bells k − 1 and k (no more than half the shorter) with which the
-    /// pen crosses the vertex between them at most at `junction_speed` and never exceeds `peak`.
-    [[nodiscard]] double overlap_for(std::size_t k, double junction_speed, double peak) const {
-        if (!(junction_speed > 0.0)) return 0.0;
-        const double most = 0.5 * std::min(d_[k - 1], d_[k]);
-        auto ok = [&](double overlap) {
-            BellChain c = pair(k, overlap);
-            const double from = c.t_[1], to = c.t_[0] + c.d_[0];
-            constexpr int kChecks = 24;
-            for (int i = 0; i <= kChecks; ++i) {
-                double v = 0.0;
-                c.arc_at(from + (to - from) * i / kChecks, &v);
-                if (v > peak) return false;
-            }
-            double v = 0.0;
-            c.arc_at(c.time_of(c.a_[1], from), &v);
-            return v <= junction_speed;
-        };
-        if (ok(most)) return most;
-        double lo = 0.0, hi = most;
-        for (int it = 0; it < 14; ++it) {
-            const double mid = 0.5 * (lo + hi);
-            (ok(mid) ? lo : hi) = mid;
-        }
-        return lo;
-    }
-
 private:
-    /// Bells k − 1 and k alone, overlapping by `overlap`.
-    [[nodiscard]] BellChain pair(std::size_t k, double overlap) const {
-        BellChain c(bell_);
-        c.add(a_[k - 1], l_[k - 1], d_[k - 1]);
-        c.add(a_[k], l_[k], d_[k]);
-        c.set_overlap(1, overlap);
-        return c;
-    }
     const SpeedBell& bell_;
-    std::vector<double> a_, l_, d_, t_;
+    std::vector<double> a_, l_, d_, t_, e_;
 };
+
+/// Where bell k (the last one added) starts: as early as the bells' sum allows, i.e. while the
+/// pen, where it runs faster for the overlap, stays within the peak speed and the acceleration,
+/// crosses the corner between k − 1 and k at no more than that corner's speed and every other
+/// vertex it passes meanwhile within its own. Returns the overlap it got.
+double overlap_bell(BellChain& chain, std::size_t k, const std::vector<double>& arc, const std::vector<double>& vertex_speed,
+                    std::size_t corner, const PathTimingOptions& o) {
+    const double latest = chain.start(k);  // no overlap: always allowed (bell k alone meets its limits)
+    const double earliest = chain.earliest_start(k);
+    if (!(vertex_speed[corner] > 0.0) || !(earliest < latest)) return 0.0;
+    auto ok = [&](double start) {
+        chain.set_start(k, start);
+        constexpr int kChecks = 24;
+        std::array<double, kChecks + 1> at{}, speed{};
+        for (int i = 0; i <= kChecks; ++i) {
+            const double t = start + (latest - start) * i / kChecks;
+            double a = 0.0;
+            at[static_cast<std::size_t>(i)] = chain.arc_at(t, &speed[static_cast<std::size_t>(i)], &a);
+            if (speed[static_cast<std::size_t>(i)] > o.peak_speed || std::abs(a) > o.acceleration * 1.0001) return false;
+        }
+        // The vertices passed during the overlap, their speed interpolated between the checks.
+        auto v = std::upper_bound(arc.begin(), arc.end(), at.front());
+        for (std::size_t i = 1; i <= kChecks && v != arc.end(); ++i) {
+            for (; v != arc.end() && *v <= at[i]; ++v) {
+                const auto vi = static_cast<std::size_t>(v - arc.begin());
+                if (vi == corner || !std::isfinite(vertex_speed[vi])) continue;
+                const double span = at[i] - at[i - 1];
+                const double f = span > 0.0 ? (*v - at[i - 1]) / span : 1.0;
+                if (speed[i - 1] + f * (speed[i] - speed[i - 1]) > vertex_speed[vi]) return false;
+            }
+        }
+        double at_corner = 0.0;
+        chain.arc_at(chain.time_of(arc[corner], start), &at_corner);
+        return at_corner <= vertex_speed[corner];
+    };
+    double lo = earliest, hi = latest;
+    if (ok(lo)) return latest - lo;
+    for (int it = 0; it < 14; ++it) {
+        const double mid = 0.5 * (lo + hi);
+        (ok(mid) ? hi : lo) = mid;
+    }
+    chain.set_start(k, hi);
+    return latest - hi;
+}
 
 }  // namespace
 
@@ -144,6 +189,11 @@ SpeedBell::SpeedBell(double asymmetry) {
         cum_[i] /= area;
     }
     cum_.back() = 1.0;
+    db_.resize(kTable);
+    for (std::size_t i = 0; i < kTable; ++i) {
+        const std::size_t lo = i == 0 ? 0 : i - 1, hi = std::min(i + 1, kTable - 1);
+        db_[i] = (b_[hi] - b_[lo]) / (static_cast<double>(hi - lo) * du);
+    }
     for (std::size_t i = 0; i < kTable; ++i) {
         peak_ = std::max(peak_, b_[i]);
         if (i > 0) peak_accel_ = std::max(peak_accel_, std::abs(b_[i] - b_[i - 1]) / du);
@@ -159,6 +209,8 @@ double SpeedBell::lookup(const std::vector<double>& table, double u) {
 }
 
 double SpeedBell::speed(double u) const { return !(u > 0.0) || u >= 1.0 ? 0.0 : lookup(b_, u); }
+
+double SpeedBell::acceleration(double u) const { return !(u > 0.0) || u >= 1.0 ? 0.0 : lookup(db_, u); }
 
 double SpeedBell::progress(double u) const {
     if (!(u > 0.0)) return 0.0;
@@ -186,7 +238,7 @@ void time_stroke_constant(const std::vector<Vec2>& pts, const PathTimingOptions&
     std::vector<double> len(n - 1), v(n, 0.0);
     for (std::size_t i = 0; i + 1 < n; ++i) len[i] = distance(pts[i], pts[i + 1]);
     for (std::size_t i = 1; i + 1 < n; ++i)
-        v[i] = std::min(cruise, junction_speed(unit(pts[i] - pts[i - 1]), unit(pts[i + 1] - pts[i]), a, o.junction_deviation));
+        v[i] = std::min({cruise, vertex_junction_speed(pts, i, a, o.junction_deviation), round_speed(pts, i, a)});
     for (std::size_t i = 1; i < n; ++i) v[i] = std::min(v[i], std::sqrt(v[i - 1] * v[i - 1] + 2.0 * a * len[i - 1]));
     for (std::size_t i = n - 1; i-- > 0;) v[i] = std::min(v[i], std::sqrt(v[i + 1] * v[i + 1] + 2.0 * a * len[i]));
     double t = 0.0;
@@ -259,9 +311,10 @@ void time_stroke(const std::vector<Vec2>& pts, const PathTimingOptions& o, const
     std::vector<double> vertex_speed(pts.size(), 0.0);
     std::vector<std::size_t> keys{0};
     for (std::size_t i = 1; i + 1 < pts.size(); ++i) {
-        const double v = junction_speed(unit(pts[i] - pts[i - 1]), unit(pts[i + 1] - pts[i]), o.acceleration, o.junction_deviation);
-        vertex_speed[i] = v;
-        if (v < o.corner_speed_ratio * o.peak_speed) keys.push_back(i);
+        // Corners by the junction model; a curve's own radius only bounds the speed along it.
+        const double junction = vertex_junction_speed(pts, i, o.acceleration, o.junction_deviation);
+        vertex_speed[i] = std::min(junction, round_speed(pts, i, o.acceleration));
+        if (junction < o.corner_speed_ratio * o.peak_speed) keys.push_back(i);
     }
     keys.push_back(pts.size() - 1);
     // The bell's duration D over [i0, i1]: speed ∝ 1/D, acceleration ∝ 1/D², jerk ∝ 1/D³; and
@@ -274,8 +327,8 @@ void time_stroke(const std::vector<Vec2>& pts, const PathTimingOptions& o, const
         return dur;
     };
     // A long piece with one tight vertex inside would crawl all the way at the speed that vertex
-    // allows: split it there (the pen rests at that vertex, with a full bell on each side) when
-    // that is quicker, and so on down. Each piece is then one bell, as before.
+    // allows: split it there (a bell on each side, overlapping through that vertex as far as its
+    // speed allows) when that is quicker, and so on down. Each piece is then one bell.
     std::vector<std::pair<std::size_t, double>> pieces;  // (end vertex, duration), from the start vertex
     {
         std::vector<std::size_t> work(keys.rbegin(), keys.rend() - 1);  // piece ends, last first
@@ -311,11 +364,7 @@ void time_stroke(const std::vector<Vec2>& pts, const PathTimingOptions& o, const
     for (std::size_t k = 0; k < pieces.size(); ++k) {
         const std::size_t i0 = k == 0 ? 0 : pieces[k - 1].first;
         chain.add(arc[i0], arc[pieces[k].first] - arc[i0], pieces[k].second);
-        if (k > 0) {
-            const double overlap = chain.overlap_for(k, vertex_speed[i0], o.peak_speed);
-            if (overlap <= 0.0) ++st.corners;
-            chain.set_overlap(k, overlap);
-        }
+        if (k > 0 && overlap_bell(chain, k, arc, vertex_speed, i0, o) <= 0.0) ++st.corners;
     }
     st.bells += pieces.size();
     const double dur = chain.end();

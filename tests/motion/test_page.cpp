@@ -54,6 +54,8 @@ TEST_CASE("AxiDraw presets follow axidraw_conf.py", "[motion][page][machine]") {
         // down); the motors only by the EiBotBoard's 25 kHz step rate at 80 steps/mm.
         CHECK(m.pen_path.velocity == Approx(220.9));
         CHECK(m.pen_path.acceleration == Approx(1016.0));
+        // axicli's corners: `cornering` 10, δ = 10/5000 in.
+        CHECK(m.pen_path.junction_deviation == Approx(0.002 * 25.4));
         CHECK(m.actuators[0].velocity == Approx(25000.0 / 80.0));
         CHECK(m.travel.acceleration == Approx(1524.0));
         CHECK(m.pen.up == std::round(9855 + 0.60 * (27831 - 9855)));

@@ -122,6 +122,63 @@ TEST_CASE("corners are passed no faster than the junction model allows, gentle t
     CHECK(mid_speed > 0.3 * o.peak_speed);
 }
 
+TEST_CASE("a fine polyline of a small circle is drawn no faster than its radius allows", "[path_timing]") {
+    // 256 vertices on a 3 mm circle turn 1.4° each: the junction model alone would grant each one
+    // √(8aδ)/φ ≈ 250 mm/s, but the pen going round at v needs v²/R of acceleration.
+    const double radius = 3.0;
+    std::vector<Vec2> circle;
+    for (int i = 0; i <= 256; ++i) circle.push_back({radius * std::cos(i * 2 * M_PI / 256), radius * std::sin(i * 2 * M_PI / 256)});
+    PathTimingOptions o;
+    o.peak_speed = 200.0;
+    o.acceleration = 1000.0;
+    o.junction_deviation = 0.05;
+    const Trajectory t = time_path(polyline_trace({circle}), o);
+    double fastest = 0.0;
+    for (const Sample& s : t.samples) fastest = std::max(fastest, norm(s.velocity));
+    const double round_limit = std::sqrt(o.acceleration * radius);
+    CHECK(fastest <= round_limit * 1.01);
+    CHECK(fastest >= round_limit * 0.8);  // and close to it: the bells are not needlessly slow
+}
+
+TEST_CASE("short pieces between corners flow: many bells overlap, each corner within its speed", "[path_timing]") {
+    // A zig-zag of 1 mm legs turning 40° each way: every vertex is a corner, each alone a short
+    // bell; overlapping, the pen keeps moving at about the corners' speed instead of resting at each.
+    std::vector<Vec2> zigzag{{0, 0}};
+    const double turn = 40.0 * M_PI / 180.0;
+    for (int i = 0; i < 60; ++i) {
+        const double heading = (i % 2 == 0 ? 0.5 : -0.5) * turn;
+        zigzag.push_back(zigzag.back() + Vec2{std::cos(heading), std::sin(heading)});
+    }
+    PathTimingOptions o;
+    o.peak_speed = 150.0;
+    o.acceleration = 1000.0;
+    o.junction_deviation = 0.05;
+    PathTimingStats st;
+    const Trajectory t = time_path(polyline_trace({zigzag}), o, &st);
+    CHECK(st.corners == 0);
+    CHECK(st.bells >= 30);
+    // The junction speed of a 40° turn (and the circle through both legs' halves).
+    const double s_half = std::cos(turn / 2.0);  // sin(θ/2), θ = 180° − 40°
+    const double v_junction = std::min(std::sqrt(o.acceleration * o.junction_deviation * s_half / (1.0 - s_half)),
+                                       std::sqrt(o.acceleration * 0.5 * 1.0 * s_half / std::sin(turn / 2.0)));
+    std::size_t corner = 1;
+    for (const Sample& s : t.samples)
+        if (corner + 1 < zigzag.size() && s.position == zigzag[corner]) {
+            CHECK(norm(s.velocity) <= v_junction * 1.001);
+            ++corner;
+        }
+    CHECK(corner == zigzag.size() - 1);
+    // Resting at every corner, each 1 mm leg would take a whole bell: √(11.5·L/a) ≈ 0.107 s.
+    const double drawing = t.samples.back().t - t.samples.front().t;
+    CHECK(drawing < 0.6 * 60 * std::sqrt(11.5 * 1.0 / o.acceleration));
+    // The summed bells keep to the acceleration along the path.
+    for (std::size_t i = 2; i < t.samples.size(); ++i) {
+        const double dt = t.samples[i].t - t.samples[i - 1].t;
+        if (dt < 1e-3) continue;
+        CHECK(std::abs(norm(t.samples[i].velocity) - norm(t.samples[i - 1].velocity)) / dt <= o.acceleration * 1.05);
+    }
+}
+
 TEST_CASE("time_path refuses nonsense options and draws dots", "[path_timing]") {
     PathTimingOptions o;
     o.peak_speed = 0.0;

@@ -71,8 +71,8 @@ Vec2 parse_position(const std::string& text) {
 /// How fast the bells of an exact-geometry path may go on this machine, in mm: 80 % of the pen's
 /// own speed limit where the machine has one (axicli's, on an AxiDraw), else of the slowest
 /// actuator's (a bell averages about half its peak: near axicli's default pen-down speed), the same
-/// for acceleration, the actuators' jerk (the time scale then fits whatever remains), and GRBL's
-/// junction deviation for the corners.
+/// for acceleration, the actuators' jerk (the time scale then fits whatever remains), and the
+/// junction deviation for the corners (the driver's own cornering where the profile gives one).
 PathTimingOptions machine_path_timing(const motion::MachineProfile& m, double speed) {
     PathTimingOptions t;
     const bool rotary = m.actuators[0].unit == "rad";
@@ -83,7 +83,7 @@ PathTimingOptions machine_path_timing(const motion::MachineProfile& m, double sp
     t.peak_speed = speed > 0.0 ? speed : 0.8 * v;
     t.acceleration = a;
     t.jerk = rotary ? 0.0 : std::min(m.actuators[0].jerk, m.actuators[1].jerk);
-    t.junction_deviation = m.gcode.junction_deviation;
+    t.junction_deviation = m.pen_path.junction_deviation > 0.0 ? m.pen_path.junction_deviation : m.gcode.junction_deviation;
     return t;
 }
 
@@ -312,6 +312,11 @@ PreparedInput prepare_input(const std::string& path, const motion::MachineProfil
         // axicli's default pen-down speed: 25 % of the machine's.
         if (geometry.speed <= 0.0) timing.peak_speed = 0.25 * timing.peak_speed / 0.8;
     }
+    // The window over which the time scale sees a vertex: a corner taken at its junction speed
+    // changes velocity by 2·v·sin(φ/2) at once, which over h = √(8δ/a) is at most a (equal for mild
+    // turns), so the time scale accepts what the junction model allows, as the machine's driver
+    // does; never under 10 ms, the millisecond moves' own rounding.
+    const double corner_window_s = std::max(0.01, std::sqrt(8.0 * timing.junction_deviation / timing.acceleration));
     const double machine_speed = timing.peak_speed;
     timing.peak_speed /= scale;
     timing.acceleration /= scale;
@@ -428,7 +433,7 @@ PreparedInput prepare_input(const std::string& path, const motion::MachineProfil
     in.unoptimised = before;
     in.options.sections = std::move(placed_sections);
     if (exact) {
-        in.options.derivative_window_s = 0.01;
+        in.options.derivative_window_s = corner_window_s;
         in.options.layout.reorder = false;  // done above, with reversal, per layer
         if (total.paths_in > total.paths_out || total.reversed > 0) {
             std::string what;

@@ -145,6 +145,10 @@ struct SetpointSettings {
 struct PenPathLimits {
     double velocity = 0.0;      ///< mm/s
     double acceleration = 0.0;  ///< mm/s²
+    /// mm: the driver's own cornering (GRBL's junction model, v² = a·δ·sin(θ/2)/(1 − sin(θ/2)), with
+    /// the acceleration above): axicli's `cornering` 10 is δ = 10/5000 in = 0.0508 mm. 0 = the
+    /// G-code block's junction_deviation.
+    double junction_deviation = 0.0;
     [[nodiscard]] bool any() const { return velocity > 0.0 || acceleration > 0.0; }
     friend bool operator==(const PenPathLimits&, const PenPathLimits&) = default;
 };

@@ -62,6 +62,7 @@ class SpeedBell {
 public:
     explicit SpeedBell(double asymmetry);
     [[nodiscard]] double speed(double u) const;     ///< b(u)
+    [[nodiscard]] double acceleration(double u) const;  ///< b′(u)
     [[nodiscard]] double progress(double u) const;  ///< B(u) = ∫₀ᵘ b
     [[nodiscard]] double time_at(double progress) const;  ///< B⁻¹
     [[nodiscard]] double peak_speed() const { return peak_; }
@@ -71,7 +72,7 @@ public:
 private:
     static constexpr std::size_t kTable = 4096;
     static double lookup(const std::vector<double>& table, double u);  ///< linear in u ∈ [0, 1)
-    std::vector<double> b_, cum_;
+    std::vector<double> b_, db_, cum_;
     double peak_ = 0.0, peak_accel_ = 0.0, peak_jerk_ = 0.0;
 };
 
