@@ -107,6 +107,67 @@ TEST_CASE("an AxiDraw draws a diagonal as fast as a horizontal line: axicli's li
     CHECK(std::min(m1, m2) <= 1e-6);
 }
 
+TEST_CASE("an AxiDraw takes corners as axicli does (cornering 0.0508 mm), and the time scale accepts them", "[cli][speed]") {
+    TempDir dir;
+    // A zig-zag of 3.5 mm legs turning 90° at each vertex, as in a scribbled portrait.
+    std::ostringstream d;
+    d << "M 40 40";
+    std::vector<Vec2> corners;
+    Vec2 at{40, 40};
+    const double leg = 3.5 / std::sqrt(2.0);
+    for (int i = 0; i < 40; ++i) {
+        const Vec2 step{leg, i % 2 ? leg : -leg};
+        d << " l " << step.x << " " << step.y;
+        at = at + step;
+        corners.push_back(at);
+    }
+    corners.pop_back();  // the end, at rest
+    const std::string svg = dir.file("zigzag.svg");
+    std::ofstream(svg) << "<svg xmlns='http://www.w3.org/2000/svg' width='297mm' height='210mm' viewBox='0 0 297 210'>"
+                       << "<path d='" << d.str() << "' stroke='black' fill='none'/></svg>";
+    // The same AxiDraw with GRBL's default junction deviation instead of axicli's.
+    auto profile = nlohmann::json::parse(run_ductus("machines --show axidraw").out);
+    CHECK(profile["pen_path"]["junction_deviation"].get<double>() == Approx(0.0508));
+    profile["pen_path"]["junction_deviation"] = 0.01;
+    const std::string grbl_corners = dir.file("grbl-corners.json");
+    std::ofstream(grbl_corners) << profile.dump();
+    const auto axicli = compile_json(svg + " --machine axidraw -o " + dir.file("a.ebb"));
+    const auto tight = compile_json(svg + " --machine " + grbl_corners + " -o " + dir.file("g.ebb"));
+    // The time scale accepts corners the junction model allows (it would stretch the stroke by
+    // √2 or more if it saw each 90° turn as an acceleration over 10 ms).
+    CHECK(axicli["gesture_time_scale"]["max"].get<double>() <= 1.1);
+    CHECK(axicli["pen_path"]["acceleration"].get<double>() <= 1016.0 * 1.0001);
+    CHECK(axicli["drawing_s"].get<double>() < 0.95 * tight["drawing_s"].get<double>());
+    // At each corner the pen is at about the junction speed, v² = a·δ·sin 45°/(1 − sin 45°).
+    const double s45 = std::sqrt(0.5);
+    const double v_corner = std::sqrt(1016.0 * 0.0508 * s45 / (1.0 - s45));
+    const auto sampled = run_ductus("sample " + svg + " --machine axidraw --rate 1000 -o -");
+    REQUIRE(sampled.exit_code == 0);
+    std::vector<std::array<double, 3>> rows;  // x, y, speed
+    std::istringstream in(sampled.out);
+    std::string line;
+    std::getline(in, line);  // header
+    while (std::getline(in, line)) {
+        const auto f = split_fields(line, ',');
+        if (f.size() >= 6 && f[3] == "1")
+            rows.push_back({std::atof(f[1].c_str()), std::atof(f[2].c_str()), std::hypot(std::atof(f[4].c_str()), std::atof(f[5].c_str()))});
+    }
+    double slowest = 1e9, fastest = 0.0;
+    for (const Vec2 c : corners) {
+        double best = 1e9, speed = 0.0;
+        for (const auto& r : rows)
+            if (const double dist = std::hypot(r[0] - c.x, r[1] - c.y); dist < best) {
+                best = dist;
+                speed = r[2];
+            }
+        REQUIRE(best < 0.02);
+        slowest = std::min(slowest, speed);
+        fastest = std::max(fastest, speed);
+    }
+    CHECK(fastest <= v_corner * 1.05);
+    CHECK(slowest >= 0.6 * v_corner);
+}
+
 TEST_CASE("constant timing (--timing constant) cruises at --speed with ramps, the axicli baseline", "[cli][speed]") {
     TempDir dir;
     const std::string in = kSvg + "axidraw-hatch_fill_tests.svg";

@@ -4,9 +4,9 @@
 // cut at its corners (vertices where a firmware's junction model would nearly stop the pen, and
 // vertices that would hold a whole long piece to their speed) and moves between corners with one
 // lognormal speed bell each (the ΣΛ stroke profile, DESIGN §3, with the paper's Ac = 0.1). As ΣΛ
-// strokes do, neighbouring bells overlap and their speeds add, as far as the corner between them
-// allows: the pen crosses it at no more than its junction speed (at rest where that is nothing),
-// so corners stay sharp and curves flow.
+// strokes do, the bells overlap and their displacements add, as far as the vertices they pass
+// allow: the pen crosses each at no more than its junction speed (at rest where that is nothing)
+// and the speed its curve's radius allows, so corners stay sharp and curves flow.
 #include <cstddef>
 #include <vector>
 
