@@ -2,6 +2,7 @@
 // and the model file's error reporting.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstring>
@@ -148,6 +149,37 @@ TEST_CASE("training and sampling are deterministic per seed", "[rmdn][train][det
     const double loose = spread(0.0), tidy = spread(3.0);
     INFO("θ variance over seeds: bias 0 → " << loose << ", bias 3 → " << tidy);
     CHECK(tidy < 0.5 * loose);
+}
+
+TEST_CASE("a fresh training tries initialisations and goes on with the best by validation NLL", "[rmdn][train]") {
+    const auto plans = synthetic_plans(40, 11, 0.05);
+    TrainConfig c = small_config();
+    c.epochs = 20;
+    c.keep = 0.9;
+    c.initialisations = 3;
+    REQUIRE(c.trial_epochs() == 2);
+    const DppTraining tried = train_dpp(plans, kSmall, c);
+    const auto& t = tried.model.training;
+    CHECK(t["initialisations"] == 3);
+    CHECK(t["trial_epochs"] == 2);
+    REQUIRE(t["trial_validation_nll"].size() == 3);
+    std::vector<double> trial;
+    for (const auto& v : t["trial_validation_nll"]) trial.push_back(v.get<double>());
+    const int chosen = t["initialisation"].get<int>();
+    CHECK(trial[static_cast<std::size_t>(chosen)] == *std::min_element(trial.begin(), trial.end()));
+    // The seed's own initialisation, trained alone for the trial's epochs, is the first trial.
+    TrainConfig alone = c;
+    alone.initialisations = 1;
+    alone.epochs = 2;
+    const DppTraining first = train_dpp(plans, kSmall, alone);
+    CHECK(first.model.training["best_validation_nll"].get<double>() == trial[0]);
+    // Going on with the chosen one only improves on its trial.
+    CHECK(t["best_validation_nll"].get<double>() <= trial[static_cast<std::size_t>(chosen)]);
+    // One initialisation is the seed's own, with nothing tried.
+    alone.epochs = c.epochs;
+    const DppTraining single = train_dpp(plans, kSmall, alone);
+    CHECK(single.model.training["initialisations"] == 1);
+    CHECK_FALSE(single.model.training.contains("trial_validation_nll"));
 }
 
 TEST_CASE("an interrupted training resumed from its checkpoint equals an uninterrupted one", "[rmdn][train][checkpoint]") {

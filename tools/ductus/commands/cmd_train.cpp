@@ -100,13 +100,19 @@ void run_train(const TrainOptions& o) {
     const rmdn::Shape shape{vtp ? 3 + style : 5, o.hidden, o.layers, o.mixtures, vtp, style};
     ProgressBar bar("train", !o.quiet && ::isatty(STDERR_FILENO));
     auto progress = [&](const rmdn::EpochReport& r) {
-        char detail[160];
+        char detail[200];
+        char which[48] = "";
+        if (r.trial > 0) std::snprintf(which, sizeof which, "initialisation %d/%d  ", r.trial, r.trials);
         if (std::isfinite(r.validation_loss))
-            std::snprintf(detail, sizeof detail, "epoch %d/%d  train %.4f  val %.4f", r.epoch, r.epochs, r.train_loss, r.validation_loss);
+            std::snprintf(detail, sizeof detail, "%sepoch %d/%d  train %.4f  val %.4f", which, r.epoch, r.epochs, r.train_loss, r.validation_loss);
         else
-            std::snprintf(detail, sizeof detail, "epoch %d/%d  train %.4f", r.epoch, r.epochs, r.train_loss);
-        const double done = (r.epoch - 1 + r.fraction) / std::max(1, r.epochs);
-        bar.update(done, detail);
+            std::snprintf(detail, sizeof detail, "%sepoch %d/%d  train %.4f", which, r.epoch, r.epochs, r.train_loss);
+        // The trials' epochs count in the whole: trials × trial epochs, then the rest after the first trial's.
+        const double trial_work = static_cast<double>(r.trials) * r.trial_epochs;
+        const double total = std::max(1.0, trial_work + r.epochs - r.trial_epochs * (r.trials > 0 ? 1 : 0));
+        const double at = r.trial > 0 ? static_cast<double>(r.trial - 1) * r.trial_epochs + r.epoch - 1 + r.fraction
+                                      : trial_work + r.epoch - 1 + r.fraction - (r.trials > 0 ? r.trial_epochs : 0);
+        bar.update(std::clamp(at / total, 0.0, 1.0), detail);
     };
     std::vector<std::size_t> code_points;  // vtp: each chain's prefix whose style code conditions it
     const std::vector<std::vector<rmdn::VtpPoint>> chains = vtp ? rmdn::make_chains(groups, o.chain, o.config.seed + 17, &code_points)
@@ -185,6 +191,11 @@ void setup_train(CLI::App& root) {
     cmd->add_option("--threads", c.threads, "Worker threads: each batch is cut into shards of 16 windows trained in parallel (same model for any N)")->capture_default_str()
         ->check(CLI::Range(1, 256));
     cmd->add_option("--seed", c.seed, "Seed for initialisation, augmentation, shuffling and dropout")->capture_default_str();
+    c.initialisations = 3;
+    cmd->add_option("--initialisations", c.initialisations,
+                    "Initialisations tried for a tenth of the epochs (at most 20) each; the best by validation NLL is trained on "
+                    "(1: the seed's own only)")
+        ->capture_default_str()->check(CLI::Range(1, 100));
     cmd->add_option("--resume", opts->resume, "Continue from a checkpoint written on Ctrl-C (same examples and options)");
     cmd->add_option("--from", opts->from, "vtp: fine-tune this trained shape model on the examples (e.g. one writer's letters) "
                                           "instead of starting afresh; its architecture and normalisation are kept");

@@ -2,6 +2,7 @@
 // Training the RMDN: Adam (default hyper-parameters), global L2-norm clipping, truncated BPTT over
 // windows of length L with 50 % overlap (state reset at every window, so no state crosses a
 // sequence), seeded shuffling, a validation split and early stopping on the validation NLL.
+#include <algorithm>
 #include <atomic>
 #include <cstdint>
 #include <functional>
@@ -33,6 +34,13 @@ struct TrainConfig {
     int patience = 8;                  ///< epochs without validation improvement before stopping
     std::uint64_t seed = 1;
     int threads = 1;  ///< data-parallel workers (train_step); the result does not depend on it
+    /// A fresh training tries this many initialisations for trial_epochs() each (the same split and
+    /// batch order) and goes on with the one of the best validation NLL: a run whose start lands in
+    /// a slow basin is left behind early instead of being trained to its end. 1 = the seed's only
+    /// (`ductus train` tries 3 unless --initialisations says otherwise).
+    int initialisations = 1;
+    /// Epochs per tried initialisation: a tenth of the epochs, between 1 and 20.
+    [[nodiscard]] int trial_epochs() const { return std::clamp(epochs / 10, 1, 20); }
 };
 
 /// Adam with β1 = 0.9, β2 = 0.999, ε = 1e-8.
@@ -90,6 +98,9 @@ struct EpochReport {
     double validation_loss = 0;
     bool improved = false;
     double fraction = 0;  ///< progress within the epoch, for progress bars
+    int trial = 0;        ///< 1-based while initialisations are tried (TrainConfig::initialisations), else 0
+    int trials = 0;       ///< initialisations tried (0 when none were)
+    int trial_epochs = 0; ///< epochs each was tried for
 };
 
 /// Everything needed to continue training exactly where it stopped.
