@@ -55,70 +55,57 @@ DppTraining train_model(const std::string& kind, Shape shape, const Normalisatio
     m.data_digest = digest;
     // A fresh run: each initialisation trained for a few epochs on the same split and batch order;
     // the best by validation NLL goes on from where its trial stopped (its optimiser state too).
-    std::optional<TrainerState> chosen;
-    int chosen_index = 0;
-    nlohmann::json trial_validation;  ///< each tried initialisation's best validation NLL
     const int trials = resume == nullptr && init == nullptr ? std::max(1, config.initialisations) : 1;
     const int trial_epochs = config.trial_epochs();
-    if (trials > 1 && config.epochs > trial_epochs) {
+    const bool trying = trials > 1 && config.epochs > trial_epochs;
+    auto report = [&](int trial) {
+        return [&, trial](const EpochReport& r) {
+            if (!progress) return;
+            EpochReport t = r;
+            t.epochs = config.epochs;
+            t.trial = trial;
+            t.trials = trying ? trials : 0;
+            t.trial_epochs = trying ? trial_epochs : 0;
+            progress(t);
+        };
+    };
+    std::optional<TrainerState> state = resume != nullptr ? std::optional<TrainerState>(*resume->checkpoint) : std::nullopt;
+    int chosen = 0;
+    nlohmann::json trial_validation = nlohmann::json::array();  // each tried initialisation's best validation NLL
+    bool interrupted = false;
+    if (trying) {
         TrainConfig trial_config = config;
         trial_config.epochs = trial_epochs;
         double best = std::numeric_limits<double>::infinity();
-        trial_validation = nlohmann::json::array();
-        std::optional<Network<float>> best_net;
-        for (int c = 0; c < trials; ++c) {
+        for (int c = 0; c < trials && !interrupted; ++c) {
             Network<float> net(m.shape);
             net.initialise(c == 0 ? config.seed : config.seed + 0x9e3779b97f4a7c15ULL * static_cast<std::uint64_t>(c));
             Trainer trial(net, make(m.norm), trial_config);
-            const bool done = trial.run(
-                [&](const EpochReport& r) {
-                    if (!progress) return;
-                    EpochReport t = r;
-                    t.trial = c + 1;
-                    t.trials = trials;
-                    t.trial_epochs = trial_epochs;
-                    progress(t);
-                },
-                stop);
-            if (!done) {  // interrupted: the checkpoint continues this initialisation
-                m.checkpoint = trial.state();
+            interrupted = !trial.run(report(c + 1), stop);
+            const double v = trial.best_validation();
+            // Interrupted, the checkpoint continues the initialisation being tried.
+            if (interrupted || v < best) {
+                best = v;
+                state = trial.state();
+                chosen = c;
                 m.net = std::move(net);
-                out.finished = false;
-                m.training = {{"initialisations", trials}, {"trial_epochs", trial_epochs}, {"initialisation", c}};
-                return out;
             }
-            trial_validation.push_back(std::isfinite(trial.best_validation()) ? nlohmann::json(trial.best_validation()) : nlohmann::json());
-            if (trial.best_validation() < best) {
-                best = trial.best_validation();
-                chosen = trial.state();
-                chosen_index = c;
-                best_net = std::move(net);
-            }
+            if (!interrupted) trial_validation.push_back(std::isfinite(v) ? nlohmann::json(v) : nlohmann::json());
         }
-        m.net = std::move(*best_net);
     }
     Trainer trainer(m.net, make(m.norm), config);
-    if (resume != nullptr) trainer.restore(*resume->checkpoint);
-    if (chosen) trainer.restore(std::move(*chosen));
+    if (state) trainer.restore(std::move(*state));
     out.training_sequences = trainer.training_sequences();
     out.validation_sequences = trainer.validation_sequences();
-    out.finished = trainer.run(
-        [&](const EpochReport& r) {
-            if (!progress) return;
-            EpochReport t = r;
-            t.trials = chosen ? trials : 0;
-            t.trial_epochs = chosen ? trial_epochs : 0;
-            progress(t);
-        },
-        stop);
+    out.finished = !interrupted && trainer.run(report(0), stop);
     m.training = {{"seq_length", config.seq_length}, {"batch", config.batch}, {"epochs", config.epochs},
                   {"epochs_run", trainer.state().epoch}, {"learning_rate", config.learning_rate},
                   {"clip_norm", config.clip_norm}, {"keep", config.keep}, {"validation_fraction", config.validation_fraction},
                   {"patience", config.patience}, {"seed", config.seed}, {"sequences", sequence_count},
                   {"training_sequences", out.training_sequences}, {"validation_sequences", out.validation_sequences},
                   {"best_validation_nll", std::isfinite(trainer.best_validation()) ? nlohmann::json(trainer.best_validation()) : nlohmann::json()},
-                  {"initialisations", chosen ? trials : 1}, {"trial_epochs", chosen ? trial_epochs : 0}, {"initialisation", chosen_index}};
-    if (chosen) m.training["trial_validation_nll"] = trial_validation;
+                  {"initialisations", trying ? trials : 1}, {"trial_epochs", trying ? trial_epochs : 0}, {"initialisation", chosen}};
+    if (trying) m.training["trial_validation_nll"] = trial_validation;
     if (!out.finished) m.checkpoint = trainer.state();
     return out;
 }

@@ -103,15 +103,16 @@ void run_train(const TrainOptions& o) {
         char detail[200];
         char which[48] = "";
         if (r.trial > 0) std::snprintf(which, sizeof which, "initialisation %d/%d  ", r.trial, r.trials);
+        const int of = r.trial > 0 ? r.trial_epochs : r.epochs;
         if (std::isfinite(r.validation_loss))
-            std::snprintf(detail, sizeof detail, "%sepoch %d/%d  train %.4f  val %.4f", which, r.epoch, r.epochs, r.train_loss, r.validation_loss);
+            std::snprintf(detail, sizeof detail, "%sepoch %d/%d  train %.4f  val %.4f", which, r.epoch, of, r.train_loss, r.validation_loss);
         else
-            std::snprintf(detail, sizeof detail, "%sepoch %d/%d  train %.4f", which, r.epoch, r.epochs, r.train_loss);
-        // The trials' epochs count in the whole: trials × trial epochs, then the rest after the first trial's.
+            std::snprintf(detail, sizeof detail, "%sepoch %d/%d  train %.4f", which, r.epoch, of, r.train_loss);
+        // The whole: every trial's epochs, then the chosen one's remaining epochs.
         const double trial_work = static_cast<double>(r.trials) * r.trial_epochs;
-        const double total = std::max(1.0, trial_work + r.epochs - r.trial_epochs * (r.trials > 0 ? 1 : 0));
+        const double total = std::max(1.0, trial_work + r.epochs - r.trial_epochs);
         const double at = r.trial > 0 ? static_cast<double>(r.trial - 1) * r.trial_epochs + r.epoch - 1 + r.fraction
-                                      : trial_work + r.epoch - 1 + r.fraction - (r.trials > 0 ? r.trial_epochs : 0);
+                                      : trial_work + r.epoch - 1 + r.fraction - r.trial_epochs;
         bar.update(std::clamp(at / total, 0.0, 1.0), detail);
     };
     std::vector<std::size_t> code_points;  // vtp: each chain's prefix whose style code conditions it
