@@ -24,31 +24,25 @@ Vec2 unit(Vec2 v) {
     return n > 0.0 ? v / n : Vec2{};
 }
 
-/// GRBL's junction speed for the turn from direction u1 to u2 (unit vectors): the angle between
-/// −u1 and u2 is θ, v² = a·δ·sin(θ/2)/(1 − sin(θ/2)); straight on is unlimited.
-double junction_speed(Vec2 u1, Vec2 u2, double accel, double deviation) {
-    const double s = std::sqrt(std::clamp(0.5 * (1.0 + dot(u1, u2)), 0.0, 1.0));  // sin(θ/2)
-    if (s >= 1.0 - 1e-12) return std::numeric_limits<double>::infinity();
-    return std::sqrt(accel * deviation * s / (1.0 - s));
-}
-
-/// The speed through vertex i of a polyline as a curve: no faster than a circle tangent to both
-/// segments within half the shorter one allows at `accel` (v² ≤ a·R, R = ½·L·tan(θ/2), as Klipper
-/// bounds it). The junction model alone grants a fine polyline of a small curve √(8aδ)/φ per
-/// vertex, far more than the curve's own radius allows.
-double round_speed(const std::vector<Vec2>& pts, std::size_t i, double accel) {
+/// The speeds vertex i of a polyline allows. `junction`: GRBL's junction model for the turn, the
+/// angle between the incoming and outgoing directions being π − θ, v² = a·δ·sin(θ/2)/(1 − sin(θ/2));
+/// straight on is unlimited. `round`: as a curve, no faster than a circle tangent to both segments
+/// within half the shorter one allows (v² ≤ a·R, R = ½·L·tan(θ/2), as Klipper bounds it): the
+/// junction model alone grants a fine polyline of a small curve √(8aδ)/φ per vertex, far more than
+/// the curve's own radius allows.
+struct VertexSpeeds {
+    double junction, round;
+};
+VertexSpeeds vertex_speeds(const std::vector<Vec2>& pts, std::size_t i, double accel, double deviation) {
     const Vec2 d1 = pts[i] - pts[i - 1], d2 = pts[i + 1] - pts[i];
     const double l1 = norm(d1), l2 = norm(d2);
-    const double c = dot(d1, d2) / (l1 * l2);
+    const double c = dot(d1 / l1, d2 / l2);
     const double sin_half = std::sqrt(std::clamp(0.5 * (1.0 + c), 0.0, 1.0));  // sin(θ/2)
     const double cos_half = std::sqrt(std::clamp(0.5 * (1.0 - c), 0.0, 1.0));
-    if (!(cos_half > 0.0)) return std::numeric_limits<double>::infinity();
-    return std::sqrt(accel * 0.5 * std::min(l1, l2) * sin_half / cos_half);
-}
-
-/// The junction model's speed at vertex i.
-double vertex_junction_speed(const std::vector<Vec2>& pts, std::size_t i, double accel, double deviation) {
-    return junction_speed(unit(pts[i] - pts[i - 1]), unit(pts[i + 1] - pts[i]), accel, deviation);
+    constexpr double kUnlimited = std::numeric_limits<double>::infinity();
+    if (sin_half >= 1.0 - 1e-12) return {kUnlimited, kUnlimited};
+    return {std::sqrt(accel * deviation * sin_half / (1.0 - sin_half)),
+            cos_half > 0.0 ? std::sqrt(accel * 0.5 * std::min(l1, l2) * sin_half / cos_half) : kUnlimited};
 }
 
 constexpr double kMaxSamples = 2e8;  // ≈ 10 GB of samples: beyond this the input, not the machine, is wrong
@@ -237,8 +231,10 @@ void time_stroke_constant(const std::vector<Vec2>& pts, const PathTimingOptions&
     const double a = o.acceleration, cruise = o.peak_speed;
     std::vector<double> len(n - 1), v(n, 0.0);
     for (std::size_t i = 0; i + 1 < n; ++i) len[i] = distance(pts[i], pts[i + 1]);
-    for (std::size_t i = 1; i + 1 < n; ++i)
-        v[i] = std::min({cruise, vertex_junction_speed(pts, i, a, o.junction_deviation), round_speed(pts, i, a)});
+    for (std::size_t i = 1; i + 1 < n; ++i) {
+        const VertexSpeeds limit = vertex_speeds(pts, i, a, o.junction_deviation);
+        v[i] = std::min({cruise, limit.junction, limit.round});
+    }
     for (std::size_t i = 1; i < n; ++i) v[i] = std::min(v[i], std::sqrt(v[i - 1] * v[i - 1] + 2.0 * a * len[i - 1]));
     for (std::size_t i = n - 1; i-- > 0;) v[i] = std::min(v[i], std::sqrt(v[i + 1] * v[i + 1] + 2.0 * a * len[i]));
     double t = 0.0;
@@ -312,9 +308,9 @@ void time_stroke(const std::vector<Vec2>& pts, const PathTimingOptions& o, const
     std::vector<std::size_t> keys{0};
     for (std::size_t i = 1; i + 1 < pts.size(); ++i) {
         // Corners by the junction model; a curve's own radius only bounds the speed along it.
-        const double junction = vertex_junction_speed(pts, i, o.acceleration, o.junction_deviation);
-        vertex_speed[i] = std::min(junction, round_speed(pts, i, o.acceleration));
-        if (junction < o.corner_speed_ratio * o.peak_speed) keys.push_back(i);
+        const VertexSpeeds limit = vertex_speeds(pts, i, o.acceleration, o.junction_deviation);
+        vertex_speed[i] = std::min(limit.junction, limit.round);
+        if (limit.junction < o.corner_speed_ratio * o.peak_speed) keys.push_back(i);
     }
     keys.push_back(pts.size() - 1);
     // The bell's duration D over [i0, i1]: speed ∝ 1/D, acceleration ∝ 1/D², jerk ∝ 1/D³; and

@@ -73,6 +73,7 @@ DppTraining train_model(const std::string& kind, Shape shape, const Normalisatio
     int chosen = 0;
     nlohmann::json trial_validation = nlohmann::json::array();  // each tried initialisation's best validation NLL
     bool interrupted = false;
+    const std::vector<Sequence> sequences = make(m.norm);  // each trainer takes its own copy
     if (trying) {
         TrainConfig trial_config = config;
         trial_config.epochs = trial_epochs;
@@ -80,7 +81,7 @@ DppTraining train_model(const std::string& kind, Shape shape, const Normalisatio
         for (int c = 0; c < trials && !interrupted; ++c) {
             Network<float> net(m.shape);
             net.initialise(c == 0 ? config.seed : config.seed + 0x9e3779b97f4a7c15ULL * static_cast<std::uint64_t>(c));
-            Trainer trial(net, make(m.norm), trial_config);
+            Trainer trial(net, sequences, trial_config);
             interrupted = !trial.run(report(c + 1), stop);
             const double v = trial.best_validation();
             // Interrupted, the checkpoint continues the initialisation being tried.
@@ -93,7 +94,7 @@ DppTraining train_model(const std::string& kind, Shape shape, const Normalisatio
             if (!interrupted) trial_validation.push_back(std::isfinite(v) ? nlohmann::json(v) : nlohmann::json());
         }
     }
-    Trainer trainer(m.net, make(m.norm), config);
+    Trainer trainer(m.net, sequences, config);
     if (state) trainer.restore(std::move(*state));
     out.training_sequences = trainer.training_sequences();
     out.validation_sequences = trainer.validation_sequences();
