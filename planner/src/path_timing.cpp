@@ -121,12 +121,13 @@ double overlap_bell(BellChain& chain, std::size_t k, const std::vector<double>& 
     auto ok = [&](double start) {
         chain.set_start(k, start);
         constexpr int kChecks = 24;
+        constexpr double kBetweenChecks = 0.998;  // the sum may peak a little between two checks
         std::array<double, kChecks + 1> at{}, speed{};
         for (int i = 0; i <= kChecks; ++i) {
             const double t = start + (latest - start) * i / kChecks;
             double a = 0.0;
             at[static_cast<std::size_t>(i)] = chain.arc_at(t, &speed[static_cast<std::size_t>(i)], &a);
-            if (speed[static_cast<std::size_t>(i)] > o.peak_speed || std::abs(a) > o.acceleration * 1.0001) return false;
+            if (speed[static_cast<std::size_t>(i)] > kBetweenChecks * o.peak_speed || std::abs(a) > o.acceleration * 1.0001) return false;
         }
         // The vertices passed during the overlap, their speed interpolated between the checks.
         auto v = std::upper_bound(arc.begin(), arc.end(), at.front());

@@ -189,6 +189,22 @@ TEST_CASE("constant timing (--timing constant) cruises at --speed with ramps, th
     CHECK_THAT(bad.err, Contains("--timing constant applies to --geometry exact"));
 }
 
+TEST_CASE("--bell-asymmetry shapes the speed bells: near-symmetric by default, the paper's 0.1 slower", "[cli][speed]") {
+    TempDir dir;
+    const std::string in = kSvg + "vpype-cmyk_file1.svg";
+    const auto symmetric = compile_json(in + " --machine axidraw -o " + dir.file("s.ebb"));
+    const auto paper = compile_json(in + " --machine axidraw --bell-asymmetry 0.1 -o " + dir.file("p.ebb"));
+    // 14 strokes of 4–15 mm from rest to rest, bound by acceleration: D ∝ √(c·L/a), c = 6.1 against 11.5.
+    const double ratio = symmetric["drawing_s"].get<double>() / paper["drawing_s"].get<double>();
+    CHECK(ratio < 0.85);
+    CHECK(ratio > 0.65);
+    for (const auto* r : {&symmetric, &paper}) CHECK((*r)["pen_path"]["acceleration"].get<double>() <= 1016.0 * 1.001);
+    const auto bad = run_ductus("compile " + in + " --machine axidraw --bell-asymmetry 1.5 -o " + dir.file("x.ebb"));
+    CHECK(bad.exit_code != 0);
+    CHECK_THAT(bad.err, Contains("--bell-asymmetry"));
+    CHECK(!std::filesystem::exists(dir.file("x.ebb")));
+}
+
 TEST_CASE("travel speed, acceleration and pen heights in plotter terms", "[cli][speed][pen]") {
     TempDir dir;
     const std::string in = kSvg + "vpype-cmyk_file1.svg";

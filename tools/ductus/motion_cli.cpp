@@ -169,6 +169,11 @@ void add_geometry_flags(CLI::App* cmd, GeometryFlags& f) {
                     "acceleration ramps and junction speeds, as axicli and GRBL plan; default speed 25 % of the machine's)")
         ->capture_default_str()
         ->check(CLI::IsMember({"bell", "constant"}));
+    cmd->add_option("--bell-asymmetry", f.bell_asymmetry,
+                    "Exact geometry: the speed bells' lognormal asymmetry Ac (0.001–0.9); near-symmetric bells are the quickest "
+                    "within the machine's acceleration, the paper's strokes use 0.1 (a steep rise and a long tail)")
+        ->capture_default_str()
+        ->check(CLI::Range(0.001, 0.9));
     cmd->add_option("--travel-speed", f.travel_speed, "Pen-up speed, mm/s (default: the machine profile's travel velocity)")
         ->check(CLI::PositiveNumber);
     cmd->add_option("--accel", f.accel_percent, "Accelerations as a percentage of the machine's (pen down and up)")
@@ -306,6 +311,7 @@ PreparedInput prepare_input(const std::string& path, const motion::MachineProfil
     const Vec2 home = placement.to_machine.inverse().apply(m.home);
     const Vec2 park = placement.to_machine.inverse().apply(m.park());
     PathTimingOptions timing = machine_path_timing(m, geometry.speed);
+    timing.asymmetry = geometry.bell_asymmetry;
     if (geometry.timing == "constant") {
         if (!exact) throw InputError("--timing constant applies to --geometry exact (ΣΛ strokes keep their own timing)");
         timing.profile = TimingProfile::constant;

@@ -12,6 +12,7 @@
 #include "ductus/motion/compile.hpp"
 #include "ductus/motion/deviation.hpp"
 #include "ductus/motion/program.hpp"
+#include "ductus/planner/path_timing.hpp"
 #include "ductus/planner/trajectory.hpp"
 #include "preview.hpp"
 
@@ -60,6 +61,7 @@ struct GeometryFlags {
     double tolerance = 0.1;         ///< mm at plotted size
     double speed = 0.0;             ///< exact geometry: peak pen-down speed, mm/s (0 = from the machine)
     std::string timing = "bell";    ///< exact geometry: bell (ΣΛ speed bells) | constant (cruise and ramps)
+    double bell_asymmetry = ductus::PathTimingOptions{}.asymmetry;  ///< exact geometry: the bells' lognormal Ac
     double travel_speed = 0.0;      ///< pen-up speed, mm/s (0 = the machine's)
     double accel_percent = 100.0;   ///< of the machine's accelerations
     double pen_up = -1.0;           ///< ≥ 0: pen-up height (EBB: %, or servo units above 100; else the profile's unit)
