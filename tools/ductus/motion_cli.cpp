@@ -556,6 +556,14 @@ Preview program_preview(const motion::Program& program, const motion::MachinePro
     Vec2 at = m.home;
     std::uint32_t segment = 0;
     bool in_draw = false;
+    double draw_end_s = 0.0;
+    auto end_draw = [&] {
+        if (in_draw) {
+            speed.t.push_back(draw_end_s);
+            speed.speed.push_back(0.0);
+        }
+        in_draw = false;
+    };
     // By pen: one layer per pen in its own colour; the pen changes at each pause.
     std::vector<PathLayer> pen_layers;
     for (std::size_t k = 0; k < r.pens.size(); ++k) {
@@ -589,6 +597,8 @@ Preview program_preview(const motion::Program& program, const motion::MachinePro
             if (!in_draw) {
                 ++segment;
                 drawn.samples.push_back({c.start_s, at, true, {}, segment});
+                speed.t.push_back(c.start_s);  // from rest: the plot drops to zero between gestures
+                speed.speed.push_back(0.0);
             }
             const Sample end{c.start_s + c.duration_s, c.end, true, v * (c.end - at) / std::max(distance(at, c.end), 1e-12), segment};
             auto& ds = drawn.samples;
@@ -597,15 +607,17 @@ Preview program_preview(const motion::Program& program, const motion::MachinePro
             else ds.push_back(end);
             speed.t.push_back(c.start_s + 0.5 * c.duration_s);
             speed.speed.push_back(v);
+            draw_end_s = c.start_s + c.duration_s;
             in_draw = true;
         } else if (c.kind == CommandKind::travel && moves) {
             travel.polylines.push_back({at, c.end});
-            in_draw = false;
+            end_draw();
         } else if (c.kind != CommandKind::draw) {
-            in_draw = false;
+            end_draw();
         }
         at = c.end;
     }
+    end_draw();
     pv.paths.push_back(std::move(travel));
     if (by_pen) {
         for (PathLayer& l : pen_layers)
