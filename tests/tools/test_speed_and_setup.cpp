@@ -189,7 +189,7 @@ TEST_CASE("constant timing (--timing constant) cruises at --speed with ramps, th
     CHECK_THAT(bad.err, Contains("--timing constant applies to --geometry exact"));
 }
 
-TEST_CASE("--bell-asymmetry shapes the speed bells: near-symmetric by default, the paper's 0.1 slower", "[cli][speed]") {
+TEST_CASE("the speed bells are near-symmetric by default, and --bell-asymmetry 0.1 (the paper's) is slower", "[cli][speed]") {
     TempDir dir;
     const std::string in = kSvg + "vpype-cmyk_file1.svg";
     const auto symmetric = compile_json(in + " --machine axidraw -o " + dir.file("s.ebb"));
