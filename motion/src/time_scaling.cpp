@@ -61,11 +61,23 @@ ActuatorDerivativePeaks pen_path_peaks(std::span<const Sample> samples) {
     return derivative_peaks(samples, [&](std::size_t i) { return samples[i].position; }, [](Vec2 v) { return norm(v); });
 }
 
+ActuatorDerivativePeaks pen_path_peaks_along(std::span<const Sample> samples) {
+    std::vector<double> arc(samples.size(), 0.0);
+    for (std::size_t i = 1; i < samples.size(); ++i) arc[i] = arc[i - 1] + distance(samples[i - 1].position, samples[i].position);
+    return derivative_peaks(samples, [&](std::size_t i) { return arc[i]; }, [](double x) { return std::abs(x); });
+}
+
 namespace {
 
-/// The run at every multiple of h from its start (and its end), positions interpolated linearly.
-std::vector<Sample> resample_every(std::span<const Sample> run, double h) {
+/// The run at every multiple of h from its start (and its end), positions interpolated linearly;
+/// with `along` the positions are (arc length so far, 0), the arc measured on the run itself.
+std::vector<Sample> resample_every(std::span<const Sample> run, double h, bool along = false) {
     std::vector<Sample> out;
+    std::vector<double> arc;
+    if (along) {
+        arc.assign(run.size(), 0.0);
+        for (std::size_t i = 1; i < run.size(); ++i) arc[i] = arc[i - 1] + distance(run[i - 1].position, run[i].position);
+    }
     if (run.empty()) return out;
     const double t0 = run.front().t, t1 = run.back().t;
     std::size_t i = 0;
@@ -75,9 +87,11 @@ std::vector<Sample> resample_every(std::span<const Sample> run, double h) {
         if (last) t = t1;
         while (i + 1 < run.size() && run[i + 1].t <= t) ++i;
         Sample s = run[i];
+        if (along) s.position = {arc[i], 0.0};
         if (i + 1 < run.size() && run[i + 1].t > run[i].t) {
             const double f = (t - run[i].t) / (run[i + 1].t - run[i].t);
-            s.position = run[i].position + f * (run[i + 1].position - run[i].position);
+            s.position = along ? Vec2{arc[i] + f * (arc[i + 1] - arc[i]), 0.0}
+                               : run[i].position + f * (run[i + 1].position - run[i].position);
         }
         s.t = t;
         out.push_back(s);
@@ -88,9 +102,10 @@ std::vector<Sample> resample_every(std::span<const Sample> run, double h) {
 
 }  // namespace
 
-TimeScaling compute_time_scaling(const MachineProfile& m, std::span<const std::span<const Sample>> runs, double window_s) {
+TimeScaling compute_time_scaling(const MachineProfile& m, std::span<const std::span<const Sample>> runs, double window_s,
+                                 PenPathMeasure pen_measure) {
     TimeScaling s;
-    std::vector<Sample> coarse;
+    std::vector<Sample> coarse, coarse_arc;
     for (const auto& run : runs) {
         std::span<const Sample> use = run;
         if (window_s > 0.0) {
@@ -104,7 +119,15 @@ TimeScaling compute_time_scaling(const MachineProfile& m, std::span<const std::s
             s.raw[a].jerk = std::max(s.raw[a].jerk, p[a].jerk);
         }
         if (m.pen_path.any()) {
-            const ActuatorDerivativePeaks pen = pen_path_peaks(use);
+            ActuatorDerivativePeaks pen;
+            if (pen_measure == PenPathMeasure::vector) {
+                pen = pen_path_peaks(use);
+            } else if (window_s > 0.0) {
+                coarse_arc = resample_every(run, window_s, true);
+                pen = pen_path_peaks(coarse_arc);  // on (arc, 0): the arc's derivatives
+            } else {
+                pen = pen_path_peaks_along(run);
+            }
             s.pen_raw.velocity = std::max(s.pen_raw.velocity, pen.velocity);
             s.pen_raw.acceleration = std::max(s.pen_raw.acceleration, pen.acceleration);
             s.pen_raw.jerk = std::max(s.pen_raw.jerk, pen.jerk);
@@ -127,7 +150,7 @@ TimeScaling compute_time_scaling(const MachineProfile& m, std::span<const std::s
     if (m.pen_path.acceleration > 0.0)
         if (const double ka = std::sqrt(s.pen_raw.acceleration / m.pen_path.acceleration); ka > s.k) {
             s.k = ka;
-            s.binding_limit = "pen acceleration along the path";
+            s.binding_limit = pen_measure == PenPathMeasure::along_path ? "pen acceleration along the path" : "pen acceleration";
         }
     const double k = s.k;
     s.pen_scaled = {s.pen_raw.velocity / k, s.pen_raw.acceleration / (k * k), s.pen_raw.jerk / (k * k * k)};

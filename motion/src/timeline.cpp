@@ -210,14 +210,14 @@ Timeline build_timeline(LayoutResult placed, const MachineProfile& m, const Comp
     std::vector<std::span<const Sample>> runs;
     for (const PlacedGesture& g : tl.gestures) runs.emplace_back(g.samples);
     if (o.time_scale == TimeScaleMode::global) {
-        tl.scaling = compute_time_scaling(m, runs, o.derivative_window_s);
+        tl.scaling = compute_time_scaling(m, runs, o.derivative_window_s, o.pen_path_measure);
         tl.gesture_k.assign(tl.gestures.size(), tl.scaling.k);
     } else {
         // Each gesture on its own clock: k_i from its own peaks. The report keeps the largest k and
         // the peaks over all gestures after their own scaling.
         tl.gesture_k.reserve(tl.gestures.size());
         for (std::size_t g = 0; g < runs.size(); ++g) {
-            const TimeScaling s = compute_time_scaling(m, std::span(&runs[g], 1), o.derivative_window_s);
+            const TimeScaling s = compute_time_scaling(m, std::span(&runs[g], 1), o.derivative_window_s, o.pen_path_measure);
             tl.gesture_k.push_back(s.k);
             if (g == 0 || s.k > tl.scaling.k) {
                 tl.scaling.k = s.k;

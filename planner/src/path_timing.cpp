@@ -159,9 +159,10 @@ double overlap_bell(BellChain& chain, std::size_t k, const std::vector<double>& 
 SpeedBell::SpeedBell(double asymmetry) {
     if (!(asymmetry > 0.0 && asymmetry < 1.0)) throw InputError("path timing: the bell's Ac must lie in (0, 1)");
     const double sigma = std::sqrt(-std::log(1.0 - asymmetry));
-    // ±2σ holds 95 % of the lognormal's movement; its ±3σ tails would add half again to a short
-    // stroke's time for the last 1 % of its speed (the pen at rest at both ends is the costly case).
-    constexpr double kWindowSigmas = 2.0;
+    // ±1.75σ holds 92 % of the lognormal's movement; wider tails add to a short stroke's time for
+    // the last few % of its speed (±3σ: half again from rest to rest), and in a chain of short
+    // pieces ±1.6…1.9σ carry the pen quickest (Woolf: ±2σ 1 % slower, ±3σ 6 %).
+    constexpr double kWindowSigmas = 1.75;
     const double t0 = std::exp(-kWindowSigmas * sigma), t1 = std::exp(kWindowSigmas * sigma);
     auto lognormal = [&](double t) {
         const double z = std::log(t) / sigma;

@@ -105,3 +105,28 @@ TEST_CASE("uniform scaling keeps the normalised speed profile exactly", "[motion
         CHECK(norm(after[i].velocity) / peak_after == Approx(norm(before[i].velocity) / peak_before).margin(1e-12));
     }
 }
+
+TEST_CASE("the pen measured along its path leaves out the turn at a corner and keeps the speed's change", "[motion][scaling]") {
+    // A right angle at a steady 10 mm/s, then a ramp from 10 to 0 mm/s over 0.1 s (100 mm/s²), 1 ms apart.
+    std::vector<Sample> run;
+    double t = 0.0, s = 0.0;
+    auto at = [](double arc) { return arc <= 5.0 ? Vec2{arc, 0.0} : Vec2{5.0, arc - 5.0}; };
+    for (; s < 10.0; t += 0.001, s += 0.01) run.push_back({t, at(s), true, {}, 0});
+    for (double u = 0.0; u <= 0.1; u += 0.001, t += 0.001) run.push_back({t, at(s + 10.0 * u - 50.0 * u * u), true, {}, 0});
+    const ActuatorDerivativePeaks vector = pen_path_peaks(run), along = pen_path_peaks_along(run);
+    CHECK(vector.acceleration > 5000.0);  // 10 mm/s turned through 90° in 1 ms
+    CHECK(along.acceleration == Approx(100.0).epsilon(0.02));
+    CHECK(along.velocity == Approx(10.0).epsilon(0.01));
+    MachineProfile m = preset("axidraw");
+    m.pen_path.acceleration = 500.0;
+    const std::span<const Sample> runs[] = {run};
+    // Over a 20 ms window the turn alone is 10·√2/0.02 ≈ 710 mm/s² (the motors' 1000 is within
+    // their 2155): only the vector measure binds.
+    const TimeScaling turned = compute_time_scaling(m, runs, 0.02, PenPathMeasure::vector);
+    const TimeScaling on_path = compute_time_scaling(m, runs, 0.02, PenPathMeasure::along_path);
+    CHECK(turned.k > 1.1);
+    CHECK(turned.binding_limit == "pen acceleration");
+    CHECK(compute_time_scaling(m, runs, 0.0, PenPathMeasure::along_path).pen_raw.acceleration == Approx(100.0).epsilon(0.02));
+    CHECK(on_path.k == 1.0);
+    CHECK(on_path.pen_raw.acceleration == Approx(100.0).epsilon(0.05));
+}

@@ -220,9 +220,9 @@ TEST_CASE("time_path_runs gives time_path's samples, one exactly sized run per s
 
 TEST_CASE("the default bell is near-symmetric: the quickest within the acceleration, from rest and in a chain",
           "[path_timing]") {
-    // D²·a/L from rest to rest, as computed independently from the ±2σ lognormal less its chord.
-    CHECK(SpeedBell(PathTimingOptions{}.asymmetry).peak_acceleration() == Approx(6.14).epsilon(0.01));
-    CHECK(SpeedBell(0.1).peak_acceleration() == Approx(11.49).epsilon(0.01));
+    // D²·a/L from rest to rest, as computed independently from the ±1.75σ lognormal less its chord.
+    CHECK(SpeedBell(PathTimingOptions{}.asymmetry).peak_acceleration() == Approx(5.02).epsilon(0.01));
+    CHECK(SpeedBell(0.1).peak_acceleration() == Approx(10.71).epsilon(0.01));
     PathTimingOptions o;
     o.peak_speed = 500.0;  // acceleration binds
     o.acceleration = 1000.0;
@@ -237,13 +237,13 @@ TEST_CASE("the default bell is near-symmetric: the quickest within the accelerat
     };
     const Trace line = polyline_trace({{{0, 0}, {10, 0}}});
     const Trajectory symmetric = time_path(line, o);
-    CHECK(duration(symmetric) == Approx(std::sqrt(6.14 * 10 / 1000.0)).epsilon(0.01));
+    CHECK(duration(symmetric) == Approx(std::sqrt(5.02 * 10 / 1000.0)).epsilon(0.01));
     CHECK(peak_accel(symmetric) <= 1000.0 * 1.01);
     PathTimingOptions paper = o;
     paper.asymmetry = 0.1;
-    CHECK(duration(time_path(line, paper)) == Approx(std::sqrt(11.49 * 10 / 1000.0)).epsilon(0.01));
+    CHECK(duration(time_path(line, paper)) == Approx(std::sqrt(10.71 * 10 / 1000.0)).epsilon(0.01));
     // A chain of 3.5 mm legs turning 54° (a line drawing's typical vertex): the bells overlap at
-    // every vertex, and the near-symmetric ones carry the pen at least 15 % faster.
+    // every vertex, and the near-symmetric ones carry the pen at least 20 % faster.
     std::vector<Vec2> zigzag{{0, 0}};
     for (int i = 1; i <= 40; ++i) {
         const double heading = (i % 2 ? 27.0 : -27.0) * M_PI / 180.0;
@@ -252,6 +252,6 @@ TEST_CASE("the default bell is near-symmetric: the quickest within the accelerat
     PathTimingStats st;
     const Trajectory chain = time_path(polyline_trace({zigzag}), o, &st);
     CHECK(st.corners == 0);
-    CHECK(duration(chain) < 0.85 * duration(time_path(polyline_trace({zigzag}), paper)));
+    CHECK(duration(chain) < 0.8 * duration(time_path(polyline_trace({zigzag}), paper)));
     for (const Sample& s : chain.samples) CHECK(norm(s.velocity) <= o.peak_speed);
 }

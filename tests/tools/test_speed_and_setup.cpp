@@ -194,7 +194,7 @@ TEST_CASE("the speed bells are near-symmetric by default, and --bell-asymmetry 0
     const std::string in = kSvg + "vpype-cmyk_file1.svg";
     const auto symmetric = compile_json(in + " --machine axidraw -o " + dir.file("s.ebb"));
     const auto paper = compile_json(in + " --machine axidraw --bell-asymmetry 0.1 -o " + dir.file("p.ebb"));
-    // 14 strokes of 4–15 mm from rest to rest, bound by acceleration: D ∝ √(c·L/a), c = 6.1 against 11.5.
+    // 14 strokes of 4–15 mm from rest to rest, bound by acceleration: D ∝ √(c·L/a), c = 5.0 against 10.7.
     const double ratio = symmetric["drawing_s"].get<double>() / paper["drawing_s"].get<double>();
     CHECK(ratio < 0.85);
     CHECK(ratio > 0.65);

@@ -170,10 +170,10 @@ void add_geometry_flags(CLI::App* cmd, GeometryFlags& f) {
         ->capture_default_str()
         ->check(CLI::IsMember({"bell", "constant"}));
     cmd->add_option("--bell-asymmetry", f.bell_asymmetry,
-                    "Exact geometry: the speed bells' lognormal asymmetry Ac (0.001–0.9); near-symmetric bells are the quickest "
+                    "Exact geometry: the speed bells' lognormal asymmetry Ac (0.0001–0.9); near-symmetric bells are the quickest "
                     "within the machine's acceleration, the paper's strokes use 0.1 (a steep rise and a long tail)")
         ->capture_default_str()
-        ->check(CLI::Range(0.001, 0.9));
+        ->check(CLI::Range(0.0001, 0.9));
     cmd->add_option("--travel-speed", f.travel_speed, "Pen-up speed, mm/s (default: the machine profile's travel velocity)")
         ->check(CLI::PositiveNumber);
     cmd->add_option("--accel", f.accel_percent, "Accelerations as a percentage of the machine's (pen down and up)")
@@ -440,6 +440,7 @@ PreparedInput prepare_input(const std::string& path, const motion::MachineProfil
     in.options.sections = std::move(placed_sections);
     if (exact) {
         in.options.derivative_window_s = corner_window_s;
+        in.options.pen_path_measure = motion::PenPathMeasure::along_path;
         in.options.layout.reorder = false;  // done above, with reversal, per layer
         if (total.paths_in > total.paths_out || total.reversed > 0) {
             std::string what;

@@ -37,6 +37,9 @@ struct CompileOptions {
     /// > 0: actuator derivatives for the time scale over this window (compute_time_scaling), for
     /// exact-geometry paths whose vertices are corners in no time.
     double derivative_window_s = 0.0;
+    /// How the pen's own limits are measured for the time scale: exact-geometry paths, whose
+    /// corners and curves path timing bounds, are measured along the path (time_scaling.hpp).
+    PenPathMeasure pen_path_measure = PenPathMeasure::vector;
     TimeScaleMode time_scale = TimeScaleMode::per_gesture;
     /// Layers and pens (pens.hpp), in drawing order; empty: one section, no pauses. Gestures are
     /// reordered (LayoutOptions::reorder) only within a section.

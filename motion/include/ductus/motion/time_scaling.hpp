@@ -33,11 +33,23 @@ std::array<ActuatorDerivativePeaks, 2> actuator_peaks(const Kinematics& k, std::
 /// divided differences, on positions): what pen_path limits bound.
 ActuatorDerivativePeaks pen_path_peaks(std::span<const Sample> samples);
 
+/// The same peaks along the path: of the arc length's derivatives (the speed, its rate of change
+/// and that one's), which leave out the velocity's turning.
+ActuatorDerivativePeaks pen_path_peaks_along(std::span<const Sample> samples);
+
+/// How the pen's own limits (MachineProfile::pen_path) are measured. `vector`: the velocity's
+/// change, turning included (ΣΛ strokes, whose curves are their own). `along_path`: the speed's
+/// change along the path, for exact-geometry paths whose corners and curves path timing already
+/// holds to the junction model and their radius: axicli's planner likewise bounds the speed's
+/// change by its acceleration and each corner by its cornering, apart.
+enum class PenPathMeasure { vector, along_path };
+
 /// k* over several runs (each run is differentiated on its own; runs do not connect). With
 /// window_s > 0 the derivatives are taken on the run resampled every window_s seconds: a polyline's
 /// vertex is a change of direction in no time, which machines round over their own time constant
 /// (GRBL's junction deviation, the EBB's millisecond moves), not an infinite acceleration.
-TimeScaling compute_time_scaling(const MachineProfile& m, std::span<const std::span<const Sample>> runs, double window_s = 0.0);
+TimeScaling compute_time_scaling(const MachineProfile& m, std::span<const std::span<const Sample>> runs, double window_s = 0.0,
+                                 PenPathMeasure pen_measure = PenPathMeasure::vector);
 
 /// Stretches a run's time axis by k about its first sample; velocities ÷ k.
 void apply_time_scale(std::span<Sample> samples, double k);

@@ -27,10 +27,11 @@ struct PathTimingOptions {
     double jerk = 0.0;                ///< units/s³: bound on the bells' jerk (0 = none)
     double junction_deviation = 0.01; ///< units: GRBL's junction model, v² = a·δ·sin(φ/2)/(1 − sin(φ/2))
     double corner_speed_ratio = 0.3;  ///< vertices whose junction speed is below this × peak speed are corners
-    /// The bell's Ac (σ = √(−ln(1 − Ac))). Near-symmetric by default: within a given acceleration
-    /// the paper's 0.1 (steep rise, long tail) needs D² = 11.5·L/a from rest to rest, Ac = 0.01
-    /// needs 6.1·L/a and carries a chain of short pieces 1.2× faster.
-    double asymmetry = 0.01;
+    /// The bell's Ac (σ = √(−ln(1 − Ac))). Near-symmetric by default (the lognormal's Gaussian
+    /// limit): within a given acceleration the paper's 0.1 (a steep rise, a long tail) needs
+    /// D² = 10.7·L/a from rest to rest, Ac = 0.001 needs 5.0·L/a (a bang-bang ramp 4·L/a) and
+    /// carries a chain of short pieces about 1.35× faster.
+    double asymmetry = 0.001;
     double rate_hz = 1000.0;          ///< samples per second at most (every vertex is a sample as well)
     /// Adaptive sampling: each stroke is sampled at samples_per_bell over its shortest bell, between
     /// min_rate_hz and rate_hz, so that long slow drawings do not take memory by the hour (the
