@@ -109,10 +109,12 @@ TEST_CASE("uniform scaling keeps the normalised speed profile exactly", "[motion
 TEST_CASE("the pen measured along its path leaves out the turn at a corner and keeps the speed's change", "[motion][scaling]") {
     // A right angle at a steady 10 mm/s, then a ramp from 10 to 0 mm/s over 0.1 s (100 mm/s²), 1 ms apart.
     std::vector<Sample> run;
-    double t = 0.0, s = 0.0;
     auto at = [](double arc) { return arc <= 5.0 ? Vec2{arc, 0.0} : Vec2{5.0, arc - 5.0}; };
-    for (; s < 10.0; t += 0.001, s += 0.01) run.push_back({t, at(s), true, {}, 0});
-    for (double u = 0.0; u <= 0.1; u += 0.001, t += 0.001) run.push_back({t, at(s + 10.0 * u - 50.0 * u * u), true, {}, 0});
+    for (int i = 0; i < 1000; ++i) run.push_back({0.001 * i, at(0.01 * i), true, {}, 0});
+    for (int i = 0; i <= 100; ++i) {
+        const double u = 0.001 * i;
+        run.push_back({1.0 + u, at(10.0 + 10.0 * u - 50.0 * u * u), true, {}, 0});
+    }
     const ActuatorDerivativePeaks vector = pen_path_peaks(run), along = pen_path_peaks_along(run);
     CHECK(vector.acceleration > 5000.0);  // 10 mm/s turned through 90° in 1 ms
     CHECK(along.acceleration == Approx(100.0).epsilon(0.02));
