@@ -143,6 +143,8 @@ nlohmann::json report_to_json(const ProgramReport& r) {
                {{"min", {r.placement.drawing_page.min.x, r.placement.drawing_page.min.y}},
                 {"max", {r.placement.drawing_page.max.x, r.placement.drawing_page.max.y}}}}}},
             {"geometry", r.geometry},
+            {"timing", r.timing.empty() ? nlohmann::json(nullptr) : nlohmann::json(r.timing)},
+            {"bell_asymmetry", r.bell_asymmetry ? nlohmann::json(*r.bell_asymmetry) : nlohmann::json(nullptr)},
             {"input_deviation_mm", r.input_deviation_mm ? nlohmann::json(*r.input_deviation_mm) : nlohmann::json(nullptr)},
             {"input_deviation_p99_mm", r.input_deviation_p99_mm ? nlohmann::json(*r.input_deviation_p99_mm) : nlohmann::json(nullptr)},
             {"tolerance_mm", r.tolerance_mm},

@@ -198,7 +198,15 @@ TEST_CASE("the speed bells are near-symmetric by default, and --bell-asymmetry 0
     const double ratio = symmetric["drawing_s"].get<double>() / paper["drawing_s"].get<double>();
     CHECK(ratio < 0.85);
     CHECK(ratio > 0.65);
-    for (const auto* r : {&symmetric, &paper}) CHECK((*r)["pen_path"]["acceleration"].get<double>() <= 1016.0 * 1.001);
+    for (const auto* r : {&symmetric, &paper}) {
+        CHECK((*r)["pen_path"]["acceleration"].get<double>() <= 1016.0 * 1.001);
+        CHECK((*r)["timing"] == "bell");
+    }
+    CHECK(symmetric["bell_asymmetry"].get<double>() == Approx(0.001));
+    CHECK(paper["bell_asymmetry"].get<double>() == Approx(0.1));
+    const auto constant = compile_json(in + " --machine axidraw --timing constant -o " + dir.file("c.ebb"));
+    CHECK(constant["timing"] == "constant");
+    CHECK(constant["bell_asymmetry"].is_null());
     const auto bad = run_ductus("compile " + in + " --machine axidraw --bell-asymmetry 1.5 -o " + dir.file("x.ebb"));
     CHECK(bad.exit_code != 0);
     CHECK_THAT(bad.err, Contains("--bell-asymmetry"));

@@ -494,6 +494,10 @@ CompiledInput compile_input(const std::string& path, const motion::MachineProfil
     if (progress) progress(0.85, "checking against the input");
     motion::ProgramReport& r = out.report;
     r.geometry = in.geometry;
+    if (in.geometry == "exact") {
+        r.timing = geometry.timing;
+        if (geometry.timing == "bell") r.bell_asymmetry = geometry.bell_asymmetry;
+    }
     r.tolerance_mm = geometry.tolerance;
     r.warnings.insert(r.warnings.begin(), in.warnings.begin(), in.warnings.end());
     r.not_drawn = in.not_drawn;

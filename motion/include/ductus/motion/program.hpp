@@ -107,6 +107,8 @@ struct ProgramReport {
     Vec2 page_bbox_min, page_bbox_max; ///< the drawing on the paper, page mm (origin top-left, y down)
     // Fidelity against the input drawing at plotted size (measured by the caller, fidelity.hpp).
     std::string geometry;                         ///< "exact" (the input's path, ΣΛ timing) or "sigma" (ΣΛ strokes)
+    std::string timing;                           ///< exact geometry: "bell" (ΣΛ speed bells) or "constant"; else empty
+    std::optional<double> bell_asymmetry;         ///< exact geometry with bells: their lognormal Ac
     std::optional<double> input_deviation_mm;     ///< max distance between plotted path and input, both ways
     std::optional<double> input_deviation_p99_mm;
     double tolerance_mm = 0.0;
