@@ -43,6 +43,13 @@ ActuatorDerivativePeaks derivative_peaks(std::span<const Sample> samples, ValueA
     return p;
 }
 
+/// The arc length of a run at each of its samples, measured along the samples themselves.
+std::vector<double> arc_lengths(std::span<const Sample> run) {
+    std::vector<double> arc(run.size(), 0.0);
+    for (std::size_t i = 1; i < run.size(); ++i) arc[i] = arc[i - 1] + distance(run[i - 1].position, run[i].position);
+    return arc;
+}
+
 }  // namespace
 
 std::array<ActuatorDerivativePeaks, 2> actuator_peaks(const Kinematics& k, std::span<const Sample> samples) {
@@ -62,8 +69,7 @@ ActuatorDerivativePeaks pen_path_peaks(std::span<const Sample> samples) {
 }
 
 ActuatorDerivativePeaks pen_path_peaks_along(std::span<const Sample> samples) {
-    std::vector<double> arc(samples.size(), 0.0);
-    for (std::size_t i = 1; i < samples.size(); ++i) arc[i] = arc[i - 1] + distance(samples[i - 1].position, samples[i].position);
+    const std::vector<double> arc = arc_lengths(samples);
     return derivative_peaks(samples, [&](std::size_t i) { return arc[i]; }, [](double x) { return std::abs(x); });
 }
 
@@ -73,11 +79,7 @@ namespace {
 /// with `along` the positions are (arc length so far, 0), the arc measured on the run itself.
 std::vector<Sample> resample_every(std::span<const Sample> run, double h, bool along = false) {
     std::vector<Sample> out;
-    std::vector<double> arc;
-    if (along) {
-        arc.assign(run.size(), 0.0);
-        for (std::size_t i = 1; i < run.size(); ++i) arc[i] = arc[i - 1] + distance(run[i - 1].position, run[i].position);
-    }
+    const std::vector<double> arc = along ? arc_lengths(run) : std::vector<double>{};
     if (run.empty()) return out;
     const double t0 = run.front().t, t1 = run.back().t;
     std::size_t i = 0;

@@ -30,7 +30,7 @@ struct PathTimingOptions {
     /// The bell's Ac (σ = √(−ln(1 − Ac))). Near-symmetric by default (the lognormal's Gaussian
     /// limit): within a given acceleration the paper's 0.1 (a steep rise, a long tail) needs
     /// D² = 10.7·L/a from rest to rest, Ac = 0.001 needs 5.0·L/a (a bang-bang ramp 4·L/a) and
-    /// carries a chain of short pieces about 1.35× faster.
+    /// carries a chain of short pieces about 1.3× faster.
     double asymmetry = 0.001;
     double rate_hz = 1000.0;          ///< samples per second at most (every vertex is a sample as well)
     /// Adaptive sampling: each stroke is sampled at samples_per_bell over its shortest bell, between
