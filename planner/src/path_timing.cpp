@@ -161,7 +161,7 @@ SpeedBell::SpeedBell(double asymmetry) {
     const double sigma = std::sqrt(-std::log(1.0 - asymmetry));
     // ±1.75σ holds 92 % of the lognormal's movement; wider tails add to a short stroke's time for
     // the last few % of its speed (±3σ: half again from rest to rest), and in a chain of short
-    // pieces ±1.6…1.9σ carry the pen quickest (Woolf: ±2σ 1 % slower, ±3σ 6 %).
+    // pieces ±1.6…1.9σ carry the pen quickest (Woolf: ±2σ 0.7 % slower, ±3σ 3–5 %).
     constexpr double kWindowSigmas = 1.75;
     const double t0 = std::exp(-kWindowSigmas * sigma), t1 = std::exp(kWindowSigmas * sigma);
     auto lognormal = [&](double t) {
