@@ -269,7 +269,12 @@ SetpointPlotResult plot_setpoints(Transport& t, const Clock& clock, const Setpoi
             // set-point it reported executed (the reports are stale, so this errs on the safe side).
             auto device_has_room = [&] {
                 if (!result.hello) return true;
-                const long held = static_cast<long>(enqueued) - std::max(result.executed, -1L);
+                // Counted by the set-points' own indices, not by position: a resumed run's list starts
+                // with the approach, at the index it resumes from, and the device reports indices.
+                const auto sent = points.begin() + static_cast<std::ptrdiff_t>(enqueued);
+                const auto done = std::upper_bound(points.begin(), sent, result.executed,
+                                                   [](long e, const dl_setpoint& p) { return e < static_cast<long>(p.index); });
+                const long held = static_cast<long>(sent - done);
                 return held < result.hello->queue_capacity - 4;
             };
             while (ready && enqueued < points.size() && (now - t0) + lead_s >= points[enqueued].t_us * 1e-6 && device_has_room()) {

@@ -342,12 +342,13 @@ TEST_CASE("AVR firmware under simavr: a plot cut off by a disconnect resumes wit
     REQUIRE(plan.size() > 100);
     const auto n = static_cast<long>(plan.size());
 
-    // The line is cut both ways from 3 s to 6 s of simulated time, mid-plot: the host gives up after
-    // 1 s of silence (its journal kept), the firmware stops safely (pen up) 0.5 s after its last byte.
-    constexpr double kCutAt = 3.0, kCutFor = 3.0;
+    // The line is cut both ways from 2 s to 5 s of simulated time, mid-plot (the plot lasts 3.6 s):
+    // the host gives up after 1 s of silence (its journal kept), the firmware stops safely (pen up)
+    // 0.5 s after its last byte.
+    constexpr double kCutAt = 2.0, kCutFor = 3.0;
     const std::string pulses = dir.file("pulses.csv");
     const std::string journal = dir.file("plot.journal");
-    Harness h(pulses, {"--disconnect", "3,3"});
+    Harness h(pulses, {"--disconnect", "2,3"});
     REQUIRE(h.pty().rfind("/dev/", 0) == 0);
     const auto started = std::chrono::steady_clock::now();
     const auto first = ductus::test::run_ductus("plot " + kDrawing + " --machine scara" + layout + " --port " + h.pty() +
@@ -359,7 +360,9 @@ TEST_CASE("AVR firmware under simavr: a plot cut off by a disconnect resumes wit
     // The harness keeps real time (RUN_SERIAL): wait, bounded, until the line is back.
     const double until_s = kCutAt + kCutFor + 0.5;
     while (std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count() < until_s) ::usleep(50000);
-    const auto resumed = ductus::test::run_ductus("plot --resume " + journal + " --port " + h.pty() + " --json --no-progress --timeout 3", 60);
+    // --timeout 6: after the cut the simulated AVR can run a few seconds behind real time (simavr
+    // catching up; seen on a 2-core EPYC), and the host waits that long for the last executed report.
+    const auto resumed = ductus::test::run_ductus("plot --resume " + journal + " --port " + h.pty() + " --json --no-progress --timeout 6", 60);
     const double resume_wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
     ::usleep(300000);  // the last pulses
     const nlohmann::json harness = h.stop();
@@ -461,7 +464,7 @@ TEST_CASE("AVR firmware under simavr: a host killed mid-plot and restarted at on
     int status = 0;
     for (int i = 0; i < 500 && ::waitpid(host, &status, WNOHANG) != host; ++i) ::usleep(10000);
     // At once: the host's quiet start lets the firmware reach its silence stop first.
-    const auto resumed = ductus::test::run_ductus("plot --resume " + journal + " --port " + h.pty() + " --json --no-progress --timeout 3", 60);
+    const auto resumed = ductus::test::run_ductus("plot --resume " + journal + " --port " + h.pty() + " --json --no-progress --timeout 6", 60);
     ::usleep(300000);
     const nlohmann::json harness = h.stop();
     INFO("resume: " << resumed.err << "\nharness " << harness.dump());
