@@ -334,6 +334,10 @@ int main(int argc, char** argv) {
         } else if (wait_ms > 0) {
             std::this_thread::sleep_for(std::chrono::microseconds(200));  // HUP with no client: do not spin
         }
+        // Never ahead of the wall clock: with bytes waiting, poll returns at once, and a busy line
+        // would let the device's clock outrun the host's (a plot's set-points then arrive late).
+        const auto sim_time = start + std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(sim_s));
+        if (sim_time > std::chrono::steady_clock::now()) std::this_thread::sleep_until(sim_time);
         arm_feed();
     }
     std::fflush(g.csv);

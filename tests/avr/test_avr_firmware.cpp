@@ -360,10 +360,7 @@ TEST_CASE("AVR firmware under simavr: a plot cut off by a disconnect resumes wit
     // The harness keeps real time (RUN_SERIAL): wait, bounded, until the line is back.
     const double until_s = kCutAt + kCutFor + 0.5;
     while (std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count() < until_s) ::usleep(50000);
-    // --timeout 6: on a 2-core EPYC the arm's executed reports after the resume were seen to start
-    // ≈ 2.8 s after the host's first set-point was acknowledged (the harness's lag_slices stayed 0;
-    // the cause is not found), and the host waits this long for the last one.
-    const auto resumed = ductus::test::run_ductus("plot --resume " + journal + " --port " + h.pty() + " --json --no-progress --timeout 6", 60);
+    const auto resumed = ductus::test::run_ductus("plot --resume " + journal + " --port " + h.pty() + " --json --no-progress --timeout 3", 60);
     const double resume_wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
     ::usleep(300000);  // the last pulses
     const nlohmann::json harness = h.stop();
